@@ -1,0 +1,102 @@
+"""The ``exodrake`` command line: argument parsing and dispatch only.
+
+Each analysis lives in its own module of :mod:`exodrake.pipelines` and exposes
+``add_arguments(parser)`` and ``run_from_args(args) -> int``; this module wires
+them together, turns bad input into exit status 2 with a message that names the
+option, the value and what is allowed, and leaves the physics alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import math
+import sys
+
+from exodrake.geometry import GeometryError
+from exodrake.kinematics import AssemblyError
+from exodrake.outputs import UsageError
+
+#: subcommand -> (module in exodrake.pipelines, one-line help)
+COMMANDS = {
+    "kinematics": ("kinematics", "closed-form and Drake kinematics, frame fixed"),
+    "sdf": ("sdf", "write the SDFormat models in sdf/ from a geometry file"),
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors also exit 2
+        self.print_usage(sys.stderr)
+        self.exit(2, f"exodrake: error: {message}\n")
+
+
+def _ranged_float(name: str, lo: float, hi: float, *, lo_open=False, hi_open=False,
+                  unit: str = ""):
+    """An argparse type: a finite float in [lo, hi] (open ends if asked)."""
+    lo_b, hi_b = ("(" if lo_open else "["), (")" if hi_open else "]")
+    allowed = f"a number in {lo_b}{lo:g}, {hi:g}{hi_b}{(' ' + unit) if unit else ''}"
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: allowed is {allowed}")
+        ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (
+            v < hi if hi_open else v <= hi)
+        if not ok:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: allowed is {allowed}")
+        return v
+
+    return parse
+
+
+def _ranged_int(name: str, lo: int, hi: int):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} = {text!r}: allowed is a whole number in [{lo}, {hi}]")
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(
+                f"{name} = {text!r}: allowed is a whole number in [{lo}, {hi}]")
+        return v
+
+    return parse
+
+
+# Public argument types, shared by every pipeline so limits read the same everywhere.
+positive_float = _ranged_float
+ranged_int = _ranged_int
+#: Patient limits (issue #3): mass 30-200 kg, height 1.2-2.1 m.
+patient_mass_kg = _ranged_float("--patient-mass", 30.0, 200.0, unit="kg")
+patient_height_m = _ranged_float("--patient-height", 1.2, 2.1, unit="m")
+crank_speed_rad_s = _ranged_float("--crank-speed", 0.0, 20.0, lo_open=True, unit="rad/s")
+
+
+def get_argument_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="exodrake", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for name, (module, help_text) in COMMANDS.items():
+        mod = importlib.import_module(f"exodrake.pipelines.{module}")
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        mod.add_arguments(p)
+        p.set_defaults(_module=mod)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = get_argument_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._module.run_from_args(args) or 0)
+    except (UsageError, GeometryError, AssemblyError) as e:
+        print(f"exodrake {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"exodrake {args.command}: interrupted; nothing was written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

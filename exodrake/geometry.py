@@ -1,0 +1,250 @@
+"""Geometry of one exoskeleton leg: fixed pivots, link lengths, ternary points,
+assembly branches, and the link profile and material that give the inertias.
+
+Stage 1 of the pipeline (geometry -> kinematics -> model -> dynamics -> simulation
+-> report).  Everything here is a plain dataclass loaded from YAML with Drake's
+typed loader (unknown keys are an error); values that must be given default to
+NaN and are rejected by :func:`validate_geometry` if still NaN.
+
+Frames and conventions
+----------------------
+World frame W: origin at the crank pivot A, +x forward (walking direction),
++z up, +y to the leg's left, so a positive angle in the x-z plane (measured from
++x towards +z) is a rotation about -y.  The mechanism is planar; a leg lives in
+the plane y = const.
+
+Topology (our reading of the paper's Fig. 1; see docs/errata.md):
+
+=====  ==========  ====================================================
+link   points      role
+=====  ==========  ====================================================
+1      A-B         crank, pivot A on the frame, angle phi1
+2      B-C-D       coupler (ternary), phi2 = angle of B->C
+3      E-C         rocker, pivot E on the frame, phi3 = angle of E->C
+4      D-G-H       ternary, phi4 = angle of D->G
+5      F-G-L       thigh (ternary), pivot F = hip, phi5 = angle of F->G
+6      F-I-J       knee driver (ternary), pivot F on the frame, phi6 = F->I
+7      H-I         binary, phi7 = angle of H->I
+8      J-K         binary, phi8 = angle of J->K
+9      L-K-M       shank (ternary), L = knee, M = foot, phi9 = angle of L->K
+=====  ==========  ====================================================
+
+Dyads solved in order: ECB (C from B, E), DGF (G from D, F), FIH (I from F, H),
+JKL (K from J, L).  A point P on a ternary link is given in that link's own
+coordinates ``(u, v)``: ``u`` along the link's base line (e.g. B->C for link 2),
+``v`` perpendicular to it, positive to the left (rotated +90 deg in x-z).
+"""
+
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+#: Names of the four dyads in solution order, as the paper names them (with the
+#: paper's "DCF" corrected to "DGF", see docs/errata.md).
+DYAD_NAMES = ("ECB", "DGF", "FIH", "JKL")
+
+
+class GeometryError(ValueError):
+    """Invalid geometry input: names the field, the value and what is allowed."""
+
+
+@dataclasses.dataclass
+class Point2:
+    """A point in the x-z plane [m]."""
+
+    x_m: float = math.nan  # [m]
+    z_m: float = math.nan  # [m]
+
+    def array(self) -> np.ndarray:
+        return np.array([self.x_m, self.z_m], dtype=float)
+
+
+@dataclasses.dataclass
+class LocalPoint:
+    """A point on a ternary link in that link's coordinates [m].
+
+    ``u_m`` along the link's base line, ``v_m`` perpendicular, positive to the
+    left of the base line (counter-clockwise in the x-z plane)."""
+
+    u_m: float = math.nan  # [m]
+    v_m: float = math.nan  # [m]
+
+    def array(self) -> np.ndarray:
+        return np.array([self.u_m, self.v_m], dtype=float)
+
+
+@dataclasses.dataclass
+class Pivots:
+    """Frame-fixed pivots in W [m].  A is the origin by definition."""
+
+    A: Point2 = dataclasses.field(default_factory=lambda: Point2(0.0, 0.0))
+    E: Point2 = dataclasses.field(default_factory=Point2)
+    F: Point2 = dataclasses.field(default_factory=Point2)
+
+
+@dataclasses.dataclass
+class LinkLengths:
+    """Pin-to-pin lengths of the binary links and base lines [m]."""
+
+    AB_m: float = math.nan  # crank radius [m]
+    BC_m: float = math.nan  # coupler base line [m]
+    CE_m: float = math.nan  # rocker [m]
+    DG_m: float = math.nan  # link 4 base line [m]
+    FG_m: float = math.nan  # thigh base line [m]
+    FI_m: float = math.nan  # link 6 base line [m]
+    HI_m: float = math.nan  # link 7 [m]
+    JK_m: float = math.nan  # link 8 [m]
+    LK_m: float = math.nan  # shank base line [m]
+
+
+@dataclasses.dataclass
+class TernaryPoints:
+    """Third points of the ternary links, in link coordinates [m]."""
+
+    D_on_BC: LocalPoint = dataclasses.field(default_factory=LocalPoint)  # link 2, from B
+    H_on_DG: LocalPoint = dataclasses.field(default_factory=LocalPoint)  # link 4, from D
+    L_on_FG: LocalPoint = dataclasses.field(default_factory=LocalPoint)  # link 5, from F
+    J_on_FI: LocalPoint = dataclasses.field(default_factory=LocalPoint)  # link 6, from F
+    M_on_LK: LocalPoint = dataclasses.field(default_factory=LocalPoint)  # link 9, from L
+
+
+@dataclasses.dataclass
+class Branches:
+    """Assembly branch of each dyad: +1 puts the middle joint Q to the left of the
+    directed line P1->P2 of the dyad's two known points (ECB: B->E, DGF: F->D,
+    FIH: F->H, JKL: J->L; see exodrake.kinematics), -1 to the right."""
+
+    ECB: int = 0
+    DGF: int = 0
+    FIH: int = 0
+    JKL: int = 0
+
+
+@dataclasses.dataclass
+class LinkProfile:
+    """Cross-section and material of the bars the links are made of.
+
+    Every link is built from straight solid rectangular bars between its joint
+    points: a binary link is one bar; a ternary link is two bars from its first
+    point to the other two (a "V").  Defaults: aluminium 6061-T6 flat bar
+    25 mm x 8 mm (density 2700 kg/m^3, ASM Handbook vol. 2)."""
+
+    width_m: float = 0.025  # in-plane depth of the bar [m]
+    thickness_m: float = 0.008  # out-of-plane thickness [m]
+    density_kg_m3: float = 2700.0  # [kg/m^3]
+
+
+@dataclasses.dataclass
+class LegGeometry:
+    """Complete geometry of one leg (the other is the same, crank +pi)."""
+
+    pivots: Pivots = dataclasses.field(default_factory=Pivots)
+    lengths: LinkLengths = dataclasses.field(default_factory=LinkLengths)
+    points: TernaryPoints = dataclasses.field(default_factory=TernaryPoints)
+    branches: Branches = dataclasses.field(default_factory=Branches)
+    profile: LinkProfile = dataclasses.field(default_factory=LinkProfile)
+    leg_spacing_m: float = 0.36  # y-distance between the two legs' planes [m]
+
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+#: The reference geometry synthesized by analyses/synthesize_geometry.py.
+REFERENCE_GEOMETRY_FILE = REPO_ROOT / "analyses" / "reference_geometry.yaml"
+
+
+def _iter_floats(obj, prefix=""):
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        name = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(value):
+            yield from _iter_floats(value, name + ".")
+        else:
+            yield name, value
+
+
+def validate_geometry(geometry: LegGeometry) -> LegGeometry:
+    """Check every field; raise :class:`GeometryError` naming field, value, allowed."""
+    positive = ("lengths.", "profile.", "leg_spacing_m")
+    for name, value in _iter_floats(geometry):
+        if name.startswith("branches."):
+            if value not in (-1, 1):
+                raise GeometryError(
+                    f"geometry field '{name}' = {value!r}: allowed values are +1 or -1 "
+                    "(the assembly branch of the dyad)")
+            continue
+        if not isinstance(value, (int, float)) or math.isnan(value):
+            raise GeometryError(
+                f"geometry field '{name}' = {value!r} is missing or NaN: give a finite "
+                "number in metres (SI)")
+        if not math.isfinite(value):
+            raise GeometryError(f"geometry field '{name}' = {value!r}: must be finite")
+        if name.startswith(positive) and value <= 0.0:
+            raise GeometryError(
+                f"geometry field '{name}' = {value!r}: must be > 0")
+    if geometry.pivots.A.x_m != 0.0 or geometry.pivots.A.z_m != 0.0:
+        raise GeometryError(
+            f"geometry field 'pivots.A' = ({geometry.pivots.A.x_m}, {geometry.pivots.A.z_m}): "
+            "the crank pivot A is the origin of W and must be (0, 0)")
+    return geometry
+
+
+def load_geometry(path: str | Path | None = None) -> LegGeometry:
+    """Load and validate a geometry YAML file (default: the reference geometry)."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    path = Path(path) if path is not None else REFERENCE_GEOMETRY_FILE
+    if not path.is_file():
+        raise GeometryError(f"geometry file '{path}' does not exist")
+    try:
+        geometry = yaml_load_typed(schema=LegGeometry, filename=str(path))
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise GeometryError(f"geometry file '{path}': {e}") from None
+    return validate_geometry(geometry)
+
+
+def geometry_to_yaml(geometry: LegGeometry, header: str = "") -> str:
+    """Serialize a geometry as YAML text (deterministic, full precision)."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    text = yaml_dump_typed(geometry)
+    lines = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines())
+    return lines + text
+
+
+def geometry_from_vector(x: np.ndarray, branches: Branches,
+                         profile: LinkProfile | None = None) -> LegGeometry:
+    """Build a geometry from the flat design vector used by the synthesis
+    (order: :data:`DESIGN_VECTOR_NAMES`)."""
+    v = dict(zip(DESIGN_VECTOR_NAMES, (float(t) for t in x)))
+    return LegGeometry(
+        pivots=Pivots(A=Point2(0.0, 0.0), E=Point2(v["E_x"], v["E_z"]),
+                      F=Point2(v["F_x"], v["F_z"])),
+        lengths=LinkLengths(**{k: v[k[:-2]] for k in (
+            "AB_m", "BC_m", "CE_m", "DG_m", "FG_m", "FI_m", "HI_m", "JK_m", "LK_m")}),
+        points=TernaryPoints(
+            D_on_BC=LocalPoint(v["D_u"], v["D_v"]), H_on_DG=LocalPoint(v["H_u"], v["H_v"]),
+            L_on_FG=LocalPoint(v["L_u"], v["L_v"]), J_on_FI=LocalPoint(v["J_u"], v["J_v"]),
+            M_on_LK=LocalPoint(v["M_u"], v["M_v"])),
+        branches=dataclasses.replace(branches),
+        profile=profile if profile is not None else LinkProfile(),
+    )
+
+
+def geometry_to_vector(g: LegGeometry) -> np.ndarray:
+    """Inverse of :func:`geometry_from_vector`."""
+    L, P = g.lengths, g.points
+    values = dict(
+        E_x=g.pivots.E.x_m, E_z=g.pivots.E.z_m, F_x=g.pivots.F.x_m, F_z=g.pivots.F.z_m,
+        AB=L.AB_m, BC=L.BC_m, CE=L.CE_m, DG=L.DG_m, FG=L.FG_m, FI=L.FI_m, HI=L.HI_m,
+        JK=L.JK_m, LK=L.LK_m,
+        D_u=P.D_on_BC.u_m, D_v=P.D_on_BC.v_m, H_u=P.H_on_DG.u_m, H_v=P.H_on_DG.v_m,
+        L_u=P.L_on_FG.u_m, L_v=P.L_on_FG.v_m, J_u=P.J_on_FI.u_m, J_v=P.J_on_FI.v_m,
+        M_u=P.M_on_LK.u_m, M_v=P.M_on_LK.v_m)
+    return np.array([values[n] for n in DESIGN_VECTOR_NAMES])
+
+
+DESIGN_VECTOR_NAMES = (
+    "E_x", "E_z", "F_x", "F_z", "AB", "BC", "CE", "DG", "FG", "FI", "HI", "JK", "LK",
+    "D_u", "D_v", "H_u", "H_v", "L_u", "L_v", "J_u", "J_v", "M_u", "M_v")
