@@ -1,0 +1,389 @@
+"""Planar Newton-Euler inverse dynamics of the two-leg machine with the frame fixed,
+written independently of Drake (numpy only): the check on the Drake route.
+
+Stage 4 (dynamics), independent route.  Pure functions: a geometry, the mass
+properties of the 17 bodies and arrays of crank angle, rate and acceleration in;
+result dataclasses out.
+
+Machine
+-------
+One shaft (both cranks and the tube) turns about A; the left leg is driven at
+crank angle phi, the right leg at phi + pi; both legs have the same geometry (they
+lie in the planes y = +-leg_spacing/2, which does not matter in the plane).
+Bodies (17): ``shaft`` (frame at A, x along the left crank) and, per leg with
+prefix ``left_`` / ``right_``, the eight links of
+:data:`exodrake.mass_properties.LINK_POINTS`.  The sole plate and the human foot
+are rigidly part of the shank, the human thigh of the thigh
+(:func:`machine_mass_properties`).  Link frames as in
+:mod:`exodrake.mass_properties`: origin O at the link's base point, at angle
+phi_i in the x-z plane; a body-frame point (u, 0, v) is at
+p_WO + R(phi_i) (u, v) with R the counter-clockwise rotation; only the x-z
+components of the centre of mass and I[1, 1] (about y) are used.
+
+Joints (25) and sign convention
+-------------------------------
+Each joint is (name, proximal body, distal body, point).  Its unknown is the
+force F_j = (Fx, Fz) [N] in world axes ON the distal body FROM the proximal one;
+the proximal body receives -F_j.  ``frame`` is not a body (its equations are not
+written).  The crank torque u [N m] acts on the shaft from the frame, positive
+counter-clockwise in the x-z plane (x forward, z up), i.e. about -y, the sense of
+a positive crank angle.  See :data:`JOINTS`.
+
+Equations (per body b, with origin O, angle theta, rate omega, acceleration
+alpha, mass m, centre of mass r = p_cm - p_O, inertia I_cm about y)::
+
+    sum_j s_bj F_j                  = m (a_cm + g e_z)                     (NE1)
+    sum_j s_bj (p_j - p_O) x F_j + [b = shaft] u
+                                    = I_O alpha + m r x (a_O + g e_z)      (NE2)
+    a_cm = a_O + alpha e_y' x r - omega^2 r,   I_O = I_cm + m |r|^2
+
+with s_bj = +1 if b is joint j's distal body, -1 if proximal, 0 otherwise, and
+``x`` the planar cross product a_x b_z - a_z b_x (counter-clockwise positive).
+(NE2) is the moment equation about the body-fixed origin O rather than the
+centre of mass: the matrix then depends only on the kinematics, and the
+right-hand side is linear in (m, m r, I_O), hence affine in patient mass, so one
+factorization serves any number of mass models (:func:`planar_inverse_dynamics_many`).
+51 equations, 50 force components + u = 51 unknowns: a square linear system per
+sample, solved batched.  Gravity g = 9.81 m/s^2 along -z.
+
+Energy check (:func:`mechanical_energy`, :func:`power_balance`)::
+
+    KE = sum_b 1/2 m |v_cm|^2 + 1/2 I_cm omega^2,    PE = sum_b m g z_cm
+    dE/dt = sum_b m a_cm . v_cm + I_cm omega alpha + m g v_cm,z           (PB1)
+
+and, the pins being workless and the frame fixed, u * phi_dot = dE/dt.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from exodrake.geometry import LegGeometry
+from exodrake.kinematics import LegKinematics, solve_leg
+from exodrake.mass_properties import (
+    LINK_ANGLE_INDEX, LINK_POINTS, MassProperties, link_mass_properties,
+    shaft_mass_properties, sole_mass_properties, sole_pose)
+
+GRAVITY_M_S2 = 9.81  # [m/s^2], along -z
+FRAME = "frame"
+SHAFT = "shaft"
+LEG_PREFIXES = ("left_", "right_")
+#: Crank-angle offset of each leg [rad].
+LEG_CRANK_OFFSET_RAD = {"left_": 0.0, "right_": np.pi}
+LINK_NAMES = tuple(LINK_POINTS)
+
+#: Joints of one leg: (name, proximal body, distal body, point).  The unknown is
+#: the force on the distal body from the proximal one.
+LEG_JOINTS = (
+    ("B", SHAFT, "coupler_BCD", "B"),
+    ("E", FRAME, "rocker_EC", "E"),
+    ("C", "coupler_BCD", "rocker_EC", "C"),
+    ("D", "coupler_BCD", "link4_DGH", "D"),
+    ("hip", FRAME, "thigh_FGL", "F"),
+    ("G", "link4_DGH", "thigh_FGL", "G"),
+    ("H", "link4_DGH", "link7_HI", "H"),
+    ("F6", FRAME, "link6_FIJ", "F"),
+    ("I", "link7_HI", "link6_FIJ", "I"),
+    ("J", "link6_FIJ", "link8_JK", "J"),
+    ("K", "link8_JK", "shank_LKM", "K"),
+    ("knee", "thigh_FGL", "shank_LKM", "L"),
+)
+
+
+def _leg_body(prefix: str, body: str) -> str:
+    return body if body in (FRAME, SHAFT) else prefix + body
+
+
+#: The 17 bodies, in equation order.
+BODY_NAMES = (SHAFT,) + tuple(p + link for p in LEG_PREFIXES for link in LINK_NAMES)
+#: The 25 joints of the machine, (name, proximal, distal, point, leg prefix), in
+#: unknown order: force components (2 j, 2 j + 1) = (Fx, Fz) of joint j, then u.
+JOINTS = (("shaft_A", FRAME, SHAFT, "A", "left_"),) + tuple(
+    (p + name, _leg_body(p, prox), _leg_body(p, dist), point, p)
+    for p in LEG_PREFIXES for name, prox, dist, point in LEG_JOINTS)
+#: Joints whose proximal body is the frame: their forces are the frame reactions.
+FRAME_JOINTS = tuple(j[0] for j in JOINTS if j[1] == FRAME)
+N_UNKNOWNS = 2 * len(JOINTS) + 1
+assert N_UNKNOWNS == 3 * len(BODY_NAMES) == 51
+
+
+# ---------------------------------------------------------------------------
+# Mass model
+def _transform(mp: MassProperties, p_AoBo_A: np.ndarray, pitch_rad: float) -> MassProperties:
+    """Mass properties given in frame B, expressed in frame A, where
+    R_AB = R_y(pitch) and B's origin is at p_AoBo_A."""
+    c, s = np.cos(pitch_rad), np.sin(pitch_rad)
+    R_AB = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return MassProperties(mp.mass_kg, p_AoBo_A + R_AB @ mp.p_BoBcm_B,
+                          R_AB @ mp.I_Bcm_B @ R_AB.T)
+
+
+def leg_mass_properties(geometry: LegGeometry, patient=None) -> dict[str, MassProperties]:
+    """The eight bodies of one leg, each in its link frame: the links, with the
+    sole plate (and the human foot) merged into ``shank_LKM`` and, when
+    ``patient`` (an :class:`exodrake.anthropometry.PatientConfig`) is given, the
+    human thigh and shank merged into ``thigh_FGL`` and ``shank_LKM``."""
+    links = link_mass_properties(geometry)
+    p_L9So, pitch = sole_pose(geometry)
+    foot_side = sole_mass_properties()
+    if patient is not None:
+        from exodrake.anthropometry import human_segments
+
+        human = human_segments(patient, geometry)
+        links["thigh_FGL"] = links["thigh_FGL"].combined(human["thigh"])
+        links["shank_LKM"] = links["shank_LKM"].combined(human["shank"])
+        foot_side = foot_side.combined(human["foot"])
+    links["shank_LKM"] = links["shank_LKM"].combined(_transform(foot_side, p_L9So, pitch))
+    return links
+
+
+def machine_mass_properties(geometry: LegGeometry, patient=None
+                            ) -> dict[str, MassProperties]:
+    """The 17 bodies of :data:`BODY_NAMES` (both legs the same), each in its own
+    frame; ``patient`` None for the exoskeleton alone."""
+    leg = leg_mass_properties(geometry, patient)
+    out = {SHAFT: shaft_mass_properties(geometry)}
+    for p in LEG_PREFIXES:
+        out.update({p + name: mp for name, mp in leg.items()})
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Kinematics of the 17 bodies
+@dataclasses.dataclass
+class BodyMotion:
+    """Planar motion of a body frame at N samples: origin p_WO [m], v_WO [m/s],
+    a_WO [m/s^2], each (N, 2) in W (x, z); angle theta [rad], omega [rad/s],
+    alpha [rad/s^2], each (N,), counter-clockwise in the x-z plane."""
+
+    p_WO: np.ndarray
+    v_WO: np.ndarray
+    a_WO: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    alpha: np.ndarray
+
+
+@dataclasses.dataclass
+class MachineKinematics:
+    """Both legs and every body of the machine at N crank samples."""
+
+    legs: dict[str, LegKinematics]  # prefix -> that leg's kinematics
+    bodies: dict[str, BodyMotion]  # BODY_NAMES -> motion of the body frame
+
+
+def machine_kinematics(geometry: LegGeometry, crank_angle_rad, crank_rate_rad_s,
+                       crank_accel_rad_s2) -> MachineKinematics:
+    """Closed-form kinematics of both legs (right leg at phi + pi) and the
+    motion of every body frame."""
+    phi = np.atleast_1d(np.asarray(crank_angle_rad, dtype=float))
+    n = phi.size
+    w = np.broadcast_to(np.asarray(crank_rate_rad_s, float), (n,)).copy()
+    al = np.broadcast_to(np.asarray(crank_accel_rad_s2, float), (n,)).copy()
+    legs = {p: solve_leg(geometry, phi + LEG_CRANK_OFFSET_RAD[p], w, al) for p in LEG_PREFIXES}
+    zero = np.zeros((n, 2))
+    bodies = {SHAFT: BodyMotion(zero, zero, zero, phi, w, al)}
+    for p, kin in legs.items():
+        for name, (base, _, _) in LINK_POINTS.items():
+            i = LINK_ANGLE_INDEX[name]
+            bodies[p + name] = BodyMotion(kin.p_AoP_W[base], kin.v_WP[base], kin.a_WP[base],
+                                          kin.phi[i], kin.phi_dot[i], kin.phi_ddot[i])
+    return MachineKinematics(legs, bodies)
+
+
+def _rotate(theta: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """R(theta) (u, v) for each sample: (N, 2)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([c * uv[0] - s * uv[1], s * uv[0] + c * uv[1]], axis=-1)
+
+
+def _perp(r: np.ndarray) -> np.ndarray:
+    """e_y' x r: r rotated +90 deg in the x-z plane."""
+    return np.stack([-r[..., 1], r[..., 0]], axis=-1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _planar(mp: MassProperties) -> tuple[float, np.ndarray, float]:
+    """(m [kg], centre of mass (u, v) in the body frame [m], I_cm about y [kg m^2])."""
+    return float(mp.mass_kg), np.array([mp.p_BoBcm_B[0], mp.p_BoBcm_B[2]]), mp.I_planar_kg_m2
+
+
+def _com_motion(motion: BodyMotion, uv: np.ndarray):
+    """r = p_cm - p_O, p_cm, v_cm, a_cm in W, each (N, 2)."""
+    r = _rotate(motion.theta, uv)
+    v = motion.v_WO + motion.omega[:, None] * _perp(r)
+    a = motion.a_WO + motion.alpha[:, None] * _perp(r) - (motion.omega ** 2)[:, None] * r
+    return r, motion.p_WO + r, v, a
+
+
+# ---------------------------------------------------------------------------
+# Inverse dynamics
+@dataclasses.dataclass
+class PlanarInverseDynamicsResult:
+    """Planar Newton-Euler inverse dynamics at N crank samples, frame fixed."""
+
+    crank_angle_rad: np.ndarray
+    """(N,) left crank angle phi [rad]; the right crank is at phi + pi."""
+    crank_rate_rad_s: np.ndarray
+    """(N,) crank rate [rad/s]."""
+    crank_accel_rad_s2: np.ndarray
+    """(N,) crank acceleration [rad/s^2]."""
+    crank_torque_Nm: np.ndarray
+    """(N,) torque on the shaft from the frame [N m], counter-clockwise in x-z (about -y)."""
+    joint_force_W_N: dict[str, np.ndarray]
+    """joint name (:data:`JOINTS`) -> (N, 2) [Fx, Fz] [N] in W, on the distal body
+    from the proximal one."""
+    solve_residual_abs: float
+    """max over samples and equations of |A x - b| [N or N m]."""
+    solve_residual_rel: float
+    """solve_residual_abs / max |b| [-]."""
+
+
+def _system_matrix(kin: MachineKinematics) -> np.ndarray:
+    """A (N, 51, 51) of (NE1-NE2): depends on the kinematics only."""
+    n = kin.bodies[SHAFT].theta.size
+    A = np.zeros((n, N_UNKNOWNS, N_UNKNOWNS))
+    row = {name: 3 * k for k, name in enumerate(BODY_NAMES)}
+    for j, (_, prox, dist, point, prefix) in enumerate(JOINTS):
+        p_WP = kin.legs[prefix].p_AoP_W[point]
+        for body, sign in ((dist, 1.0), (prox, -1.0)):
+            if body == FRAME:
+                continue
+            b = row[body]
+            r = p_WP - kin.bodies[body].p_WO
+            A[:, b, 2 * j] += sign
+            A[:, b + 1, 2 * j + 1] += sign
+            A[:, b + 2, 2 * j] += -sign * r[:, 1]
+            A[:, b + 2, 2 * j + 1] += sign * r[:, 0]
+    A[:, row[SHAFT] + 2, N_UNKNOWNS - 1] = 1.0
+    return A
+
+
+def _right_hand_side(kin: MachineKinematics, mass_properties: dict[str, MassProperties]
+                     ) -> np.ndarray:
+    """b (N, 51) of (NE1-NE2) for one mass model."""
+    n = kin.bodies[SHAFT].theta.size
+    b = np.zeros((n, N_UNKNOWNS))
+    g = np.array([0.0, GRAVITY_M_S2])
+    for k, name in enumerate(BODY_NAMES):
+        m, uv, I_cm = _planar(mass_properties[name])
+        motion = kin.bodies[name]
+        r, _, _, a_cm = _com_motion(motion, uv)
+        b[:, 3 * k:3 * k + 2] = m * (a_cm + g)
+        I_O = I_cm + m * float(uv @ uv)
+        b[:, 3 * k + 2] = I_O * motion.alpha + m * _cross(r, motion.a_WO + g)
+    return b
+
+
+def planar_inverse_dynamics_many(geometry: LegGeometry,
+                                 mass_models: list[dict[str, MassProperties]],
+                                 crank_angle_rad, crank_rate_rad_s=4.0,
+                                 crank_accel_rad_s2=0.0
+                                 ) -> list[PlanarInverseDynamicsResult]:
+    """Planar inverse dynamics for several mass models of the same machine and
+    motion, sharing one kinematics evaluation and one batched solve.
+
+    Parameters
+    ----------
+    geometry : LegGeometry
+    mass_models : list of dict
+        Each maps every name of :data:`BODY_NAMES` to its
+        :class:`~exodrake.mass_properties.MassProperties` in the body frame
+        (:func:`machine_mass_properties`).
+    crank_angle_rad : array_like (N,)
+        Left crank angle phi [rad].
+    crank_rate_rad_s, crank_accel_rad_s2 : float or array_like (N,)
+        phi' [rad/s] and phi'' [rad/s^2].
+    """
+    kin = machine_kinematics(geometry, crank_angle_rad, crank_rate_rad_s, crank_accel_rad_s2)
+    A = _system_matrix(kin)
+    rhs = np.stack([_right_hand_side(kin, mp) for mp in mass_models], axis=-1)  # (N, 51, K)
+    x = np.linalg.solve(A, rhs)
+    resid = np.einsum("nij,njk->nik", A, x) - rhs
+    body0 = kin.bodies[SHAFT]
+    out = []
+    for k in range(len(mass_models)):
+        abs_res = float(np.max(np.abs(resid[..., k])))
+        out.append(PlanarInverseDynamicsResult(
+            crank_angle_rad=body0.theta.copy(),
+            crank_rate_rad_s=body0.omega.copy(),
+            crank_accel_rad_s2=body0.alpha.copy(),
+            crank_torque_Nm=x[:, -1, k].copy(),
+            joint_force_W_N={name: x[:, 2 * j:2 * j + 2, k].copy()
+                             for j, (name, *_) in enumerate(JOINTS)},
+            solve_residual_abs=abs_res,
+            solve_residual_rel=abs_res / float(np.max(np.abs(rhs[..., k]))),
+        ))
+    return out
+
+
+def planar_inverse_dynamics(geometry: LegGeometry, mass_properties: dict[str, MassProperties],
+                            crank_angle_rad, crank_rate_rad_s=4.0, crank_accel_rad_s2=0.0
+                            ) -> PlanarInverseDynamicsResult:
+    """Crank torque and all 25 joint forces for one mass model
+    (:func:`planar_inverse_dynamics_many` for the parameters)."""
+    return planar_inverse_dynamics_many(geometry, [mass_properties], crank_angle_rad,
+                                        crank_rate_rad_s, crank_accel_rad_s2)[0]
+
+
+# ---------------------------------------------------------------------------
+# Energy and power balance
+@dataclasses.dataclass
+class MechanicalEnergy:
+    """Energy of the whole machine at N samples (eq. PB1)."""
+
+    kinetic_energy_J: np.ndarray
+    """(N,) sum of 1/2 m |v_cm|^2 + 1/2 I_cm omega^2 [J]."""
+    potential_energy_J: np.ndarray
+    """(N,) sum of m g z_cm, zero at the height of A [J]."""
+    energy_rate_W: np.ndarray
+    """(N,) d/dt (kinetic + potential), analytic [W]."""
+
+
+def mechanical_energy(geometry: LegGeometry, mass_properties: dict[str, MassProperties],
+                      crank_angle_rad, crank_rate_rad_s=4.0, crank_accel_rad_s2=0.0
+                      ) -> MechanicalEnergy:
+    """Kinetic and potential energy and their analytic rate (eq. PB1)."""
+    kin = machine_kinematics(geometry, crank_angle_rad, crank_rate_rad_s, crank_accel_rad_s2)
+    n = kin.bodies[SHAFT].theta.size
+    ke, pe, rate = np.zeros(n), np.zeros(n), np.zeros(n)
+    for name in BODY_NAMES:
+        m, uv, I_cm = _planar(mass_properties[name])
+        motion = kin.bodies[name]
+        _, p_cm, v_cm, a_cm = _com_motion(motion, uv)
+        ke += 0.5 * m * np.sum(v_cm * v_cm, axis=1) + 0.5 * I_cm * motion.omega ** 2
+        pe += m * GRAVITY_M_S2 * p_cm[:, 1]
+        rate += (m * np.sum(a_cm * v_cm, axis=1) + I_cm * motion.omega * motion.alpha
+                 + m * GRAVITY_M_S2 * v_cm[:, 1])
+    return MechanicalEnergy(ke, pe, rate)
+
+
+@dataclasses.dataclass
+class PowerBalance:
+    """Crank power against the rate of mechanical energy."""
+
+    crank_power_W: np.ndarray
+    """(N,) u * phi_dot [W]."""
+    energy_rate_W: np.ndarray
+    """(N,) d/dt (KE + PE) [W]."""
+    max_residual_W: float
+    """max |crank_power_W - energy_rate_W| [W]."""
+    peak_power_W: float
+    """max |crank_power_W| [W]."""
+    relative_residual: float
+    """max_residual_W / peak_power_W [-] (0 if both are 0, inf if only the power is)."""
+
+
+def power_balance(result: PlanarInverseDynamicsResult, energy: MechanicalEnergy
+                  ) -> PowerBalance:
+    """Compare the crank power of ``result`` with ``energy.energy_rate_W`` (same samples)."""
+    power = result.crank_torque_Nm * result.crank_rate_rad_s
+    res = float(np.max(np.abs(power - energy.energy_rate_W)))
+    peak = float(np.max(np.abs(power)))
+    rel = res / peak if peak > 0.0 else (0.0 if res == 0.0 else float("inf"))
+    return PowerBalance(power, energy.energy_rate_W.copy(), res, peak, rel)
