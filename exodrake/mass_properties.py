@@ -163,3 +163,24 @@ def sole_mass_properties() -> MassProperties:
     m = ALUMINIUM_DENSITY_KG_M3 * SOLE_LENGTH_M * SOLE_WIDTH_M * SOLE_THICKNESS_M
     return MassProperties(m, np.zeros(3),
                           box_inertia(m, SOLE_LENGTH_M, SOLE_WIDTH_M, SOLE_THICKNESS_M))
+
+
+def sole_pose(geometry: LegGeometry) -> tuple[np.ndarray, float]:
+    """Pose of the sole frame S in the shank frame L_9: (p_L9oSo_L9 [m] (3,), pitch [rad]).
+
+    S has its origin at the sole plate's centroid and +x along the plate.  The
+    plate's top face is at the foot point M, centred under it, and the plate is
+    level (S parallel to W) at the middle of the stance window of the foot path
+    (:mod:`exodrake.metrics`), so R_L9S = R_y(pitch) with pitch = phi9 there."""
+    from exodrake.kinematics import crank_samples, solve_leg
+    from exodrake.metrics import gait_metrics
+
+    kin = solve_leg(geometry, crank_samples(360))
+    m = gait_metrics(kin)
+    i = (m.stance_start_index + m.stance_window_samples // 2) % 360
+    phi9 = float(kin.phi[9][i])
+    d_W = kin.p_AoP_W["M"][i] - kin.p_AoP_W["L"][i] + np.array([0.0, -SOLE_THICKNESS_M / 2])
+    c, s = np.cos(phi9), np.sin(phi9)
+    # Express the in-plane vector d_W in L9 (x along phi9, z 90 deg CCW of it).
+    u, v = c * d_W[0] + s * d_W[1], -s * d_W[0] + c * d_W[1]
+    return np.array([u, 0.0, v]), phi9
