@@ -1,0 +1,214 @@
+"""``exodrake kinematics``: one leg's kinematics with the frame fixed (the paper's
+section 3), closed form against Drake.
+
+    exodrake kinematics --out DIR [--samples N] [--geometry FILE] [--crank-speed RAD_S]
+
+Writes into DIR (atomically: on any error nothing is left behind)
+
+- ``kinematics.csv``: a row per crank angle, ``--samples`` of them evenly over one
+  revolution, crank turning at ``--crank-speed`` from phi1 = 0 at t = 0: time, link
+  angles phi1..phi9, foot M position, velocity and acceleration, hip and knee angles,
+  and x, z of every joint point.  W: origin at the crank pivot A, x forward, z up.
+- ``summary.json``: the gait figures (:class:`exodrake.metrics.GaitMetrics`), the
+  assembly margins and transmission angles of each dyad, Drake against the closed
+  form, the paper's figures beside ours, and the provenance (geometry file and its
+  sha256, exodrake and Drake versions).
+- ``foot_path.svg`` (the paper's Fig. 2) and ``joint_angles.svg`` (its Fig. 6).
+- ``geometry.yaml``: the geometry that was used, resolved.
+
+The summary and the plots do not depend on ``--samples``: they are computed at
+:data:`SUMMARY_SAMPLES` crank angles (the Drake check at :data:`DRAKE_CHECK_SAMPLES`),
+so they describe the geometry and crank speed, not the output resolution.  (Also,
+:func:`exodrake.metrics.gait_metrics` needs memory quadratic in the sample count.)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib.metadata
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from exodrake.cli import crank_speed_rad_s, ranged_int
+from exodrake.geometry import REFERENCE_GEOMETRY_FILE, LegGeometry, geometry_to_yaml, \
+    load_geometry
+from exodrake.kinematics import POINT_NAMES, LegKinematics, crank_samples, solve_leg
+from exodrake.metrics import gait_metrics
+from exodrake.outputs import atomic_output_dir, save_figure, write_csv, write_json
+from exodrake.plots import foot_path_figure, joint_angles_figure
+
+SAMPLES_RANGE = (36, 100_000)  # allowed --samples [-]
+SUMMARY_SAMPLES = 720  # crank angles for the gait figures and plots [-]
+DRAKE_CHECK_SAMPLES = 360  # crank angles for Drake vs closed form (issue #2 asks >= 360) [-]
+
+#: What the paper reports for its mechanism, frame fixed (section 3, from its Fig. 3).
+PAPER_FIGURES = {
+    "step_height_m": 0.050,  # "pitch height is 50 mm"
+    "step_length_m": 0.150,  # "pitch length is 150 mm"
+    "crank_speed_rad_s": 4.0,  # "angular velocity of the shaft ... of 4 rad/s"
+    "source": "shared/seed paper, section 3",
+}
+
+#: The two known points and lengths of each dyad, as exodrake.kinematics.solve_leg
+#: solves it: (P1, l1, P2, l2), the middle joint Q at |Q-P1| = l1, |Q-P2| = l2.
+DYAD_ENDS = {
+    "ECB": ("B", "BC_m", "E", "CE_m"),
+    "DGF": ("F", "FG_m", "D", "DG_m"),
+    "FIH": ("F", "FI_m", "H", "HI_m"),
+    "JKL": ("J", "JK_m", "L", "LK_m"),
+}
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument(
+        "--out", required=True, type=Path, metavar="DIR",
+        help="folder to write; replaced only once everything is written")
+    parser.add_argument(
+        "--samples", type=ranged_int("--samples", *SAMPLES_RANGE), default=720, metavar="N",
+        help=f"crank angles over one revolution in kinematics.csv, "
+             f"{SAMPLES_RANGE[0]}..{SAMPLES_RANGE[1]} (default 720)")
+    parser.add_argument(
+        "--geometry", type=Path, default=REFERENCE_GEOMETRY_FILE, metavar="FILE",
+        help="leg geometry YAML, lengths in m (default: analyses/reference_geometry.yaml)")
+    parser.add_argument(
+        "--crank-speed", type=crank_speed_rad_s, default=4.0, metavar="RAD_S",
+        help="constant crank rate phi1' [rad/s], in (0, 20] (default 4.0, the paper's)")
+
+
+def run_from_args(args) -> int:
+    summary = run(geometry=args.geometry, samples=args.samples,
+                  crank_speed_rad_s=args.crank_speed, out_dir=args.out)
+    print(f"exodrake kinematics: step height {summary['step_height_m'] * 1e3:.2f} mm, "
+          f"step length {summary['step_length_m'] * 1e3:.2f} mm "
+          f"(paper: 50, 150 mm); wrote {Path(args.out).resolve()}")
+    return 0
+
+
+def run(*, geometry: str | Path, samples: int, crank_speed_rad_s: float,
+        out_dir: str | Path) -> dict:
+    """Kinematics of the leg in ``geometry`` (a YAML file), written to ``out_dir``.
+
+    Parameters
+    ----------
+    geometry : path of the geometry YAML file
+    samples : crank angles over one revolution in kinematics.csv [-]
+    crank_speed_rad_s : constant crank rate [rad/s]
+    out_dir : folder to write
+
+    Returns the summary (as written to summary.json).
+    """
+    geometry_file = Path(geometry)
+    # Load and validate the geometry before anything is created on disk.
+    leg = load_geometry(geometry_file)
+
+    # Closed-form kinematics at the output resolution, crank at constant speed.
+    kin = solve_leg(leg, crank_samples(samples), crank_speed_rad_s, 0.0)
+
+    # Gait figures, dyad margins and plots at a fixed resolution.
+    kin_summary = solve_leg(leg, crank_samples(SUMMARY_SAMPLES), crank_speed_rad_s, 0.0)
+    metrics = gait_metrics(kin_summary)
+
+    # Drake against the closed form, if the model stage is there.
+    drake_check = drake_vs_closed_form_or_reason(
+        leg, crank_samples(DRAKE_CHECK_SAMPLES), crank_speed_rad_s)
+
+    summary = {
+        **dataclasses.asdict(metrics),
+        **drake_check,
+        "dyad_assembly_margin_m": dyad_assembly_margins_m(kin_summary, leg),
+        "dyad_min_transmission_angle_deg": {
+            name: float(np.min(mu)) for name, mu in kin_summary.transmission_angle_deg.items()},
+        "thigh_FL_m": float(np.linalg.norm(leg_vector(kin_summary, "F", "L")[0])),
+        "shank_LM_m": float(np.linalg.norm(leg_vector(kin_summary, "L", "M")[0])),
+        "crank_speed_rad_s": crank_speed_rad_s,
+        "samples": samples,
+        "summary_samples": SUMMARY_SAMPLES,
+        "drake_check_samples": DRAKE_CHECK_SAMPLES,
+        "geometry_file": str(geometry_file),
+        "geometry_sha256": hashlib.sha256(geometry_file.read_bytes()).hexdigest(),
+        "exodrake_version": _version("exodrake", "0+unknown"),
+        "drake_version": _version("drake", "unknown"),
+        "paper": PAPER_FIGURES,
+    }
+
+    # Write everything into a temporary folder, renamed onto out_dir at the end.
+    with atomic_output_dir(out_dir) as tmp:
+        write_csv(tmp / "kinematics.csv", kinematics_table(kin))
+        write_json(tmp / "summary.json", summary)
+        save_figure(foot_path_figure(kin_summary, metrics), tmp / "foot_path.svg")
+        save_figure(joint_angles_figure(kin_summary, metrics), tmp / "joint_angles.svg")
+        (tmp / "geometry.yaml").write_text(geometry_to_yaml(
+            leg, f"Geometry used by `exodrake kinematics`, resolved from {geometry_file}\n"
+                 f"(sha256 {summary['geometry_sha256']})."))
+    return summary
+
+
+def kinematics_table(kin: LegKinematics) -> pd.DataFrame:
+    """One row per crank sample; columns named with their unit (see module doc)."""
+    p_AoM_W, v_WM, a_WM = kin.p_AoP_W["M"], kin.v_WP["M"], kin.a_WP["M"]
+    columns = {
+        # Crank at constant speed from phi1 = 0 at t = 0.
+        "time_s": kin.crank_angle_rad / kin.phi_dot[1],
+        "crank_angle_rad": kin.crank_angle_rad,
+        **{f"phi{i}_rad": kin.phi[i] for i in range(1, 10)},
+        "foot_x_m": p_AoM_W[:, 0], "foot_z_m": p_AoM_W[:, 1],
+        "foot_vx_m_s": v_WM[:, 0], "foot_vz_m_s": v_WM[:, 1],
+        "foot_ax_m_s2": a_WM[:, 0], "foot_az_m_s2": a_WM[:, 1],
+        "hip_angle_deg": kin.hip_angle_deg,
+        "knee_angle_deg": kin.knee_angle_deg,
+    }
+    for name in POINT_NAMES:
+        columns[f"{name}_x_m"] = kin.p_AoP_W[name][:, 0]
+        columns[f"{name}_z_m"] = kin.p_AoP_W[name][:, 1]
+    return pd.DataFrame(columns)
+
+
+def leg_vector(kin: LegKinematics, a: str, b: str) -> np.ndarray:
+    """p_AoB_W - p_AoA_W at every sample (N, 2) [m]."""
+    return kin.p_AoP_W[b] - kin.p_AoP_W[a]
+
+
+def dyad_assembly_margins_m(kin: LegKinematics, geometry: LegGeometry) -> dict[str, float]:
+    """Smallest distance of each dyad from not closing, over the samples [m].
+
+    A dyad closes while the distance d = |P2 - P1| of its known points stays in
+    [|l1 - l2|, l1 + l2]; the margin is min(l1 + l2 - d, d - |l1 - l2|)."""
+    margins = {}
+    for name, (p1, l1_field, p2, l2_field) in DYAD_ENDS.items():
+        l1, l2 = getattr(geometry.lengths, l1_field), getattr(geometry.lengths, l2_field)
+        d = np.linalg.norm(leg_vector(kin, p1, p2), axis=1)
+        margins[name] = float(np.min(np.minimum(l1 + l2 - d, d - abs(l1 - l2))))
+    return margins
+
+
+def drake_vs_closed_form_or_reason(geometry: LegGeometry, crank_angles_rad: np.ndarray,
+                                   crank_rate_rad_s: float) -> dict:
+    """The three Drake-vs-closed-form figures for the summary, or JSON nulls and a
+    ``drake_check`` saying why they are unavailable (never an invented number)."""
+    try:
+        from exodrake.model import drake_vs_closed_form
+    except ImportError as e:  # exodrake/model.py not written yet, or lacks the function
+        return {
+            "max_drake_vs_closed_form_error_m": None,
+            "max_drake_vs_closed_form_velocity_rel_error": None,
+            "max_drake_vs_closed_form_acceleration_rel_error": None,
+            "drake_check": f"unavailable: {e}",
+        }
+    check = drake_vs_closed_form(geometry, crank_angles_rad, crank_rate_rad_s)
+    return {
+        "max_drake_vs_closed_form_error_m": check["max_position_error_m"],
+        "max_drake_vs_closed_form_velocity_rel_error": check["max_velocity_rel_error"],
+        "max_drake_vs_closed_form_acceleration_rel_error": check["max_acceleration_rel_error"],
+        "drake_check": "done: Newton solve of the loop constraints in Drake "
+                       "(exodrake.model.drake_vs_closed_form)",
+    }
+
+
+def _version(distribution: str, fallback: str) -> str:
+    try:
+        return importlib.metadata.version(distribution)
+    except importlib.metadata.PackageNotFoundError:
+        return fallback

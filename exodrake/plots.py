@@ -1,0 +1,108 @@
+"""Plot helpers: result objects in, matplotlib Figures out.
+
+No pyplot state, no display and no printing: every figure is a bare
+:class:`matplotlib.figure.Figure` on an Agg canvas, so plotting works on a
+headless machine and two calls never share an axis.  Save with
+:func:`exodrake.outputs.save_figure`, which makes the SVG bytes reproducible.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from exodrake.kinematics import LegKinematics
+from exodrake.metrics import GaitMetrics
+
+
+def _new_figure(width_in: float, height_in: float) -> Figure:
+    fig = Figure(figsize=(width_in, height_in), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _stance_mask(metrics: GaitMetrics, n: int) -> np.ndarray:
+    """True at the samples of the stance window (which may wrap past 2 pi)."""
+    mask = np.zeros(n, dtype=bool)
+    mask[(metrics.stance_start_index + np.arange(metrics.stance_window_samples)) % n] = True
+    return mask
+
+
+def foot_path_figure(kin: LegKinematics, metrics: GaitMetrics) -> Figure:
+    """Path of the foot point M in W over one crank revolution, frame fixed (the
+    analogue of the paper's Fig. 2, left).
+
+    Parameters
+    ----------
+    kin : LegKinematics
+        Sampled evenly over one revolution, the samples ``metrics`` was computed on.
+    metrics : GaitMetrics
+        Gives the stance window, drawn thick, and the step height and length.
+
+    Axes are x forward and z up from the crank pivot A [mm], equal aspect.
+    """
+    p_AoM_W_mm = kin.p_AoP_W["M"] * 1e3
+    stance = _stance_mask(metrics, p_AoM_W_mm.shape[0])
+    closed = np.vstack([p_AoM_W_mm, p_AoM_W_mm[:1]])
+
+    fig = _new_figure(6.4, 4.0)
+    ax = fig.add_subplot()
+    ax.plot(closed[:, 0], closed[:, 1], color="C0", lw=1.2, label="foot M, one crank turn")
+    # The window may wrap around sample 0: draw it as one ordered run of samples.
+    window = (metrics.stance_start_index + np.arange(metrics.stance_window_samples)) \
+        % p_AoM_W_mm.shape[0]
+    ax.plot(p_AoM_W_mm[window, 0], p_AoM_W_mm[window, 1], color="C3", lw=3.0,
+            label=f"stance window ({stance.mean() * 100:.0f} % of the cycle, "
+                  f"spread {metrics.stance_flatness_m * 1e3:.1f} mm)")
+    ax.plot(*p_AoM_W_mm[0], marker="o", color="k", ls="none", label="crank angle 0")
+    # Direction of travel: an arrow from the sample a twentieth of a turn after 0.
+    k = max(1, p_AoM_W_mm.shape[0] // 20)
+    ax.annotate("", xy=p_AoM_W_mm[k], xytext=p_AoM_W_mm[0],
+                arrowprops=dict(arrowstyle="->", color="k"))
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x, forward [mm]")
+    ax.set_ylabel("z, up [mm]")
+    ax.set_title(f"Foot path, frame fixed: step height {metrics.step_height_m * 1e3:.1f} mm, "
+                 f"step length {metrics.step_length_m * 1e3:.1f} mm", fontsize=10)
+    ax.grid(True, lw=0.3)
+    ax.legend(loc="upper center", fontsize=8, ncols=1, bbox_to_anchor=(0.5, -0.2))
+    return fig
+
+
+def joint_angles_figure(kin: LegKinematics, metrics: GaitMetrics) -> Figure:
+    """Hip and knee angle over one crank revolution (the paper's Fig. 6).
+
+    Parameters
+    ----------
+    kin : LegKinematics
+        Sampled evenly over one revolution, the samples ``metrics`` was computed on.
+    metrics : GaitMetrics
+        Gives the stance window, shaded.
+
+    Angles are as defined by :attr:`LegKinematics.hip_angle_deg` and
+    :attr:`LegKinematics.knee_angle_deg` [deg], against the crank angle [deg].
+    """
+    crank_deg = np.degrees(kin.crank_angle_rad)
+    stance = _stance_mask(metrics, crank_deg.size)
+    step_deg = 360.0 / crank_deg.size
+
+    fig = _new_figure(6.4, 3.6)
+    ax = fig.add_subplot()
+    ax.plot(crank_deg, kin.hip_angle_deg, color="C0", label="hip (thigh F-L)")
+    ax.plot(crank_deg, kin.knee_angle_deg, color="C1", label="knee (shank L-M vs thigh)")
+    # Shade each contiguous run of stance samples (two runs if the window wraps).
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], stance.astype(int), [0]])))
+    for first, end in zip(edges[0::2], edges[1::2]):
+        ax.axvspan(crank_deg[first] - step_deg / 2, crank_deg[end - 1] + step_deg / 2,
+                   color="0.85", lw=0, zorder=0,
+                   label="stance window" if first == edges[0] else None)
+    ax.set_xlim(0.0, 360.0)
+    ax.set_xticks(np.arange(0, 361, 45))
+    ax.set_xlabel("crank angle phi1 [deg]")
+    ax.set_ylabel("joint angle [deg]")
+    ax.set_title(f"Hip range {metrics.hip_range_deg:.1f} deg, "
+                 f"knee range {metrics.knee_range_deg:.1f} deg", fontsize=10)
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=8)
+    return fig
