@@ -1,0 +1,610 @@
+"""The multibody model: SDFormat generated from the geometry, loaded into a
+Drake ``MultibodyPlant``, and its loop constraints solved by Drake alone.
+
+Stage 3 of the pipeline.  The geometry file is the single source of truth: the
+SDF files in ``sdf/`` are generated from it (``exodrake sdf``) and a test checks
+that the committed files equal a fresh generation.
+
+Model structure (names are the ones every output uses)
+------------------------------------------------------
+Bodies: ``frame`` (the welded square-tube frame carrying the shaft bearing A and
+the pivots E and F), ``shaft`` (both cranks on one shaft, left crank at phi1,
+right crank at phi1 + pi) and, per leg ``left_``/``right_``: ``coupler_BCD``,
+``rocker_EC``, ``link4_DGH``, ``thigh_FGL``, ``link6_FIJ``, ``link7_HI``,
+``link8_JK``, ``shank_LKM`` (the shank carries the sole plate).  Frames are as
+in :mod:`exodrake.mass_properties`: a link at angle phi is W rotated by -phi
+about +y; every revolute axis is -y, so a positive joint angle is a
+counter-clockwise rotation in the x-z plane (x right, z up), the paper's sense.
+
+Spanning tree (one revolute joint each; the child is the distal body):
+``shaft_A`` frame->shaft (the only actuated joint); per leg ``B`` shaft->coupler,
+``E`` frame->rocker, ``D`` coupler->link4, ``hip`` frame->thigh (F),
+``H`` link4->link7, ``F6`` frame->link6 (at F), ``J`` link6->link8,
+``knee`` thigh->shank (L).  Each of the four loops per leg is cut at one joint
+and closed by a constraint between (body A, body B): ``C`` (coupler, rocker),
+``G`` (link4, thigh), ``I`` (link7, link6), ``K`` (link8, shank).
+
+Zero configuration: every joint angle zero is the assembly at crank angle
+phi1 = 0 for the left leg (pi for the right) given by the closed form, i.e. the
+SDF poses of the links.  The legs lie in the planes y = +s/2 (left) and -s/2.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from xml.sax.saxutils import escape
+
+import numpy as np
+
+from exodrake.geometry import REPO_ROOT, LegGeometry
+from exodrake.kinematics import solve_leg
+from exodrake.mass_properties import (
+    LINK_ANGLE_INDEX, LINK_POINTS, SOLE_LENGTH_M, SOLE_THICKNESS_M, SOLE_WIDTH_M,
+    MassProperties, link_local_points, link_mass_properties, shaft_mass_properties,
+    sole_mass_properties, sole_pose)
+
+SDF_DIR = REPO_ROOT / "sdf"
+LEGS = ("left", "right")
+#: Tree joints per leg: name -> (parent body, child body, point).
+TREE_JOINTS = {
+    "B": ("shaft", "coupler_BCD", "B"),
+    "E": ("frame", "rocker_EC", "E"),
+    "D": ("coupler_BCD", "link4_DGH", "D"),
+    "hip": ("frame", "thigh_FGL", "F"),
+    "H": ("link4_DGH", "link7_HI", "H"),
+    "F6": ("frame", "link6_FIJ", "F"),
+    "J": ("link6_FIJ", "link8_JK", "J"),
+    "knee": ("thigh_FGL", "shank_LKM", "L"),
+}
+#: Loop closures per leg: name -> (body A = proximal, body B = distal, point).
+LOOP_JOINTS = {
+    "C": ("coupler_BCD", "rocker_EC", "C"),
+    "G": ("link4_DGH", "thigh_FGL", "G"),
+    "I": ("link7_HI", "link6_FIJ", "I"),
+    "K": ("link8_JK", "shank_LKM", "K"),
+}
+#: "ball" (drake:ball_constraint, the default), "bushing" (drake:linear_bushing_rpy),
+#: or "none" (the spanning tree alone: for inverse dynamics, where the loop forces
+#: are unknowns solved for, and for evaluating reaction forces in continuous mode).
+CLOSURES = ("ball", "bushing", "none")
+
+#: The welded frame: 40 x 40 x 3 mm aluminium square tube (1.20 kg/m), a cross
+#: member joining the two legs' bearing plates plus two uprights; with the motor
+#: and gearbox (1.5 kg, typical of a 100 W brushless motor with a planetary head)
+#: lumped at the shaft.  Only walking moves it.
+FRAME_TUBE_KG_PER_M = 2700.0 * (0.040 ** 2 - 0.034 ** 2)
+MOTOR_GEARBOX_KG = 1.5
+
+#: Sole contact defaults (compliant hydroelastic rubber pad on the sole plate);
+#: exodrake.simulation documents and may override them.
+SOLE_HYDROELASTIC_MODULUS_PA = 5.0e6
+SOLE_HUNT_CROSSLEY_DISSIPATION_S_M = 3.0
+SOLE_MU_STATIC = 0.9
+SOLE_MU_DYNAMIC = 0.8
+#: Bushing closures: translational stiffness and damping (stiff enough for a gap
+#: below 1e-4 m under the loads here; rotation about the hinge axis is free).
+BUSHING_STIFFNESS_N_M = 2.0e6
+BUSHING_DAMPING_N_S_M = 2.0e3
+
+
+def _pose_text(xyz, pitch=0.0, roll=0.0):
+    return " ".join(f"{v:.17g}" for v in (*xyz, roll, pitch, 0.0))
+
+
+def _inertial_text(mp: MassProperties, indent: str) -> str:
+    I = mp.I_Bcm_B
+    return (f"{indent}<inertial>\n"
+            f"{indent}  <pose>{_pose_text(mp.p_BoBcm_B)}</pose>\n"
+            f"{indent}  <mass>{mp.mass_kg:.17g}</mass>\n"
+            f"{indent}  <inertia><ixx>{I[0, 0]:.17g}</ixx><iyy>{I[1, 1]:.17g}</iyy>"
+            f"<izz>{I[2, 2]:.17g}</izz><ixy>{I[0, 1]:.17g}</ixy><ixz>{I[0, 2]:.17g}</ixz>"
+            f"<iyz>{I[1, 2]:.17g}</iyz></inertia>\n"
+            f"{indent}</inertial>\n")
+
+
+def _bar_visual(name, p0, p1, geometry, y=0.0, color="0.7 0.72 0.75 1"):
+    d = np.asarray(p1) - np.asarray(p0)
+    length = float(np.hypot(*d))
+    a = math.atan2(d[1], d[0])
+    mid = 0.5 * (np.asarray(p0) + np.asarray(p1))
+    prof = geometry.profile
+    return (f"      <visual name=\"{name}\">\n"
+            f"        <pose>{_pose_text((mid[0], y, mid[1]), pitch=-a)}</pose>\n"
+            f"        <geometry><box><size>{length:.17g} {prof.thickness_m:.17g} "
+            f"{prof.width_m:.17g}</size></box></geometry>\n"
+            f"        <material><diffuse>{color}</diffuse></material>\n"
+            f"      </visual>\n")
+
+
+def frame_mass_properties(geometry: LegGeometry) -> MassProperties:
+    """The frame: a cross tube along y at the shaft (leg spacing + 0.2 m), an
+    upright per leg from A to F, and the motor/gearbox at A (frame origin at A)."""
+    s = geometry.leg_spacing_m
+    F = geometry.pivots.F.array()
+    cross_len = s + 0.2
+    m_cross = FRAME_TUBE_KG_PER_M * cross_len
+    mp = MassProperties(m_cross, np.zeros(3), np.diag(
+        [m_cross * cross_len ** 2 / 12, 1e-4 * m_cross, m_cross * cross_len ** 2 / 12]))
+    up_len = float(np.hypot(*F)) + 0.05
+    m_up = FRAME_TUBE_KG_PER_M * up_len
+    for y in (s / 2, -s / 2):
+        c = np.array([F[0] / 2, y, F[1] / 2])
+        I_up = m_up * up_len ** 2 / 12 * np.eye(3)
+        mp = mp.combined(MassProperties(m_up, c, I_up))
+    return mp.combined(MassProperties(MOTOR_GEARBOX_KG, np.zeros(3), 1e-3 * np.eye(3)))
+
+
+@dataclasses.dataclass
+class LegPose:
+    """Reference (zero-configuration) pose of one leg's links."""
+
+    y_m: float  # plane of the leg [m]
+    p_W: dict  # point name -> (2,) world x, z at the reference crank angle [m]
+    phi: dict  # link name -> angle phi_i at the reference crank angle [rad]
+
+
+def reference_poses(geometry: LegGeometry) -> dict[str, LegPose]:
+    out = {}
+    for leg, phi1, y in (("left", 0.0, geometry.leg_spacing_m / 2),
+                         ("right", math.pi, -geometry.leg_spacing_m / 2)):
+        kin = solve_leg(geometry, [phi1])
+        out[leg] = LegPose(y, {k: v[0] for k, v in kin.p_AoP_W.items()},
+                           {name: float(kin.phi[i][0]) for name, i in LINK_ANGLE_INDEX.items()})
+    return out
+
+
+def sdf_text(geometry: LegGeometry, *, legs=LEGS, closure: str = "ball",
+             source: str = "") -> str:
+    """The SDFormat model of the machine with the given legs (both, or one)."""
+    if closure not in CLOSURES:
+        raise ValueError(f"closure = {closure!r}: allowed are {CLOSURES}")
+    poses = reference_poses(geometry)
+    local = link_local_points(geometry)
+    masses = link_mass_properties(geometry)
+    sole = sole_mass_properties()
+    p_LSo, sole_pitch = sole_pose(geometry)
+    shaft = shaft_mass_properties(geometry) if set(legs) == set(LEGS) else None
+    if shaft is None:  # one leg: its own crank only
+        from exodrake.mass_properties import bar
+        shaft = bar(np.zeros(2), np.array([geometry.lengths.AB_m, 0.0]), geometry,
+                    y_m=poses[legs[0]].y_m)
+    L = geometry.lengths
+    lines = []
+    w = lines.append
+    name = "exoskeleton" if len(legs) == 2 else f"exoskeleton_{legs[0]}_leg"
+    w("<?xml version=\"1.0\"?>\n")
+    w("<!--\n" + escape(_header(geometry, legs, closure, source)) + "-->\n")
+    w("<sdf version=\"1.9\" xmlns:drake=\"http://drake.mit.edu\">\n")
+    w(f"  <model name=\"{name}\">\n")
+    # Frame.
+    w("    <link name=\"frame\">\n")
+    w(_inertial_text(frame_mass_properties(geometry), "      "))
+    w("      <visual name=\"cross_tube\"><geometry><box><size>0.04 "
+      f"{geometry.leg_spacing_m + 0.2:.17g} 0.04</size></box></geometry>"
+      "<material><diffuse>0.3 0.3 0.35 1</diffuse></material></visual>\n")
+    w("    </link>\n")
+    # Shaft (both cranks).
+    w("    <link name=\"shaft\">\n")
+    w("      <pose>0 0 0 0 0 0</pose>\n")
+    w(_inertial_text(shaft, "      "))
+    for leg in legs:
+        sign = 1.0 if leg == "left" else -1.0
+        w(_bar_visual(f"{leg}_crank_AB", (0.0, 0.0), (sign * L.AB_m, 0.0), geometry,
+                      y=poses[leg].y_m, color="0.85 0.45 0.1 1"))
+    w("    </link>\n")
+    w("    <joint name=\"shaft_A\" type=\"revolute\">\n"
+      "      <parent>frame</parent><child>shaft</child>\n"
+      "      <pose>0 0 0 0 0 0</pose>\n"
+      "      <axis><xyz>0 -1 0</xyz></axis>\n"
+      "    </joint>\n")
+    for leg in legs:
+        pose = poses[leg]
+        for link, (base, end, others) in LINK_POINTS.items():
+            bname = f"{leg}_{link}"
+            phi = pose.phi[link]
+            p = pose.p_W[base]
+            w(f"    <link name=\"{bname}\">\n")
+            w(f"      <pose>{_pose_text((p[0], pose.y_m, p[1]), pitch=-phi)}</pose>\n")
+            mp = masses[link]
+            pts = local[link]
+            if link == "shank_LKM":
+                c, s_ = math.cos(sole_pitch), math.sin(sole_pitch)
+                R = np.array([[c, 0, s_], [0, 1, 0], [-s_, 0, c]])  # R_y(pitch)
+                mp = mp.combined(MassProperties(sole.mass_kg, p_LSo, R @ sole.I_Bcm_B @ R.T))
+            w(_inertial_text(mp, "      "))
+            w(_bar_visual(f"{base}{end}", pts[base], pts[end], geometry))
+            for o in others:
+                w(_bar_visual(f"{base}{o}", pts[base], pts[o], geometry))
+            if link == "shank_LKM":
+                w(_sole_geometry(p_LSo, sole_pitch))
+            w("    </link>\n")
+        for jname, (parent, child, point) in TREE_JOINTS.items():
+            pj = local[child][point]
+            parent_name = parent if parent in ("frame", "shaft") else f"{leg}_{parent}"
+            w(f"    <joint name=\"{leg}_{jname}\" type=\"revolute\">\n"
+              f"      <parent>{parent_name}</parent><child>{leg}_{child}</child>\n"
+              f"      <pose>{_pose_text((pj[0], 0.0, pj[1]))}</pose>\n"
+              "      <axis><xyz>0 -1 0</xyz><limit><effort>0</effort></limit></axis>\n"
+              "    </joint>\n")
+        for cname, (body_a, body_b, point) in LOOP_JOINTS.items():
+            pa, pb = local[body_a][point], local[body_b][point]
+            if closure == "none":
+                continue
+            if closure == "ball":
+                w(f"    <!-- loop {leg}_{cname}: point {point} of {body_a} on {body_b} -->\n"
+                  "    <drake:ball_constraint>\n"
+                  f"      <drake:ball_constraint_body_A>{leg}_{body_a}</drake:ball_constraint_body_A>\n"
+                  f"      <drake:ball_constraint_body_B>{leg}_{body_b}</drake:ball_constraint_body_B>\n"
+                  f"      <drake:ball_constraint_p_AP>{pa[0]:.17g} 0 {pa[1]:.17g}</drake:ball_constraint_p_AP>\n"
+                  f"      <drake:ball_constraint_p_BQ>{pb[0]:.17g} 0 {pb[1]:.17g}</drake:ball_constraint_p_BQ>\n"
+                  "    </drake:ball_constraint>\n")
+            else:
+                # Bushing frames with z along the hinge axis (roll pi/2), so the free
+                # planar rotation is yaw and never meets the roll-pitch-yaw gimbal lock.
+                for body, pp in ((body_a, pa), (body_b, pb)):
+                    w(f"    <frame name=\"{leg}_{cname}_on_{body}\" attached_to=\"{leg}_{body}\">\n"
+                      f"      <pose>{_pose_text((pp[0], 0.0, pp[1]), roll=math.pi / 2)}</pose>\n"
+                      "    </frame>\n")
+                k, d = BUSHING_STIFFNESS_N_M, BUSHING_DAMPING_N_S_M
+                w("    <drake:linear_bushing_rpy>\n"
+                  f"      <drake:bushing_frameA>{leg}_{cname}_on_{body_a}</drake:bushing_frameA>\n"
+                  f"      <drake:bushing_frameC>{leg}_{cname}_on_{body_b}</drake:bushing_frameC>\n"
+                  "      <drake:bushing_torque_stiffness>0 0 0</drake:bushing_torque_stiffness>\n"
+                  "      <drake:bushing_torque_damping>0 0 0</drake:bushing_torque_damping>\n"
+                  f"      <drake:bushing_force_stiffness>{k:g} {k:g} {k:g}</drake:bushing_force_stiffness>\n"
+                  f"      <drake:bushing_force_damping>{d:g} {d:g} {d:g}</drake:bushing_force_damping>\n"
+                  "    </drake:linear_bushing_rpy>\n")
+    w("  </model>\n</sdf>\n")
+    return "".join(lines)
+
+
+def _sole_geometry(p_LSo, pitch) -> str:
+    pose = _pose_text(p_LSo, pitch=pitch)
+    size = f"{SOLE_LENGTH_M:g} {SOLE_WIDTH_M:g} {SOLE_THICKNESS_M:g}"
+    return (f"      <visual name=\"sole\"><pose>{pose}</pose><geometry><box><size>{size}"
+            "</size></box></geometry><material><diffuse>0.15 0.15 0.15 1</diffuse>"
+            "</material></visual>\n"
+            f"      <collision name=\"sole\"><pose>{pose}</pose><geometry><box><size>{size}"
+            "</size></box></geometry>\n"
+            "        <drake:proximity_properties>\n"
+            "          <drake:compliant_hydroelastic/>\n"
+            f"          <drake:hydroelastic_modulus>{SOLE_HYDROELASTIC_MODULUS_PA:g}</drake:hydroelastic_modulus>\n"
+            f"          <drake:hunt_crossley_dissipation>{SOLE_HUNT_CROSSLEY_DISSIPATION_S_M:g}</drake:hunt_crossley_dissipation>\n"
+            f"          <drake:mu_dynamic>{SOLE_MU_DYNAMIC:g}</drake:mu_dynamic>\n"
+            f"          <drake:mu_static>{SOLE_MU_STATIC:g}</drake:mu_static>\n"
+            "        </drake:proximity_properties>\n"
+            "      </collision>\n")
+
+
+def _header(geometry: LegGeometry, legs, closure, source) -> str:
+    L = geometry.lengths
+    masses = link_mass_properties(geometry)
+    lines = [
+        f"  exodrake model: {' and '.join(legs)} leg{'s' if len(legs) > 1 else ''}, "
+        "loops closed by " + {"ball": "drake:ball_constraint", "bushing": "drake:linear_bushing_rpy",
+                              "none": "nothing (spanning tree only)"}[closure] + ".",
+        "  GENERATED by `exodrake sdf` from " + (source or "a geometry file") + "; do not edit.",
+        "",
+        "  Frames: W has its origin at the crank pivot A, x forward, z up, y to the left.",
+        "  Every link frame has its origin at the link's base point and +x along its base",
+        "  line (the link at angle phi is W rotated by -phi about +y); every revolute axis",
+        "  is -y, so positive joint angles are counter-clockwise in the x-z plane.",
+        "  Zero configuration: the closed-form assembly at crank angle 0 (left leg) and",
+        "  pi (right leg); legs in the planes y = +/- leg_spacing/2 = "
+        f"+/-{geometry.leg_spacing_m / 2:g} m.",
+        "",
+        "  Loops (4 per leg) are cut at C (coupler-rocker), G (link4-thigh),",
+        "  I (link7-link6) and K (link8-shank) and closed by a constraint between the",
+        "  named bodies at that point; only shaft_A is actuated (passive joints have",
+        "  effort limit 0).",
+        "",
+        f"  Lengths [m]: AB {L.AB_m:.6f}  BC {L.BC_m:.6f}  CE {L.CE_m:.6f}  DG {L.DG_m:.6f}",
+        f"  FG {L.FG_m:.6f}  FI {L.FI_m:.6f}  HI {L.HI_m:.6f}  JK {L.JK_m:.6f}  LK {L.LK_m:.6f}",
+        "  Inertias: solid bars pin-to-pin, profile "
+        f"{geometry.profile.width_m * 1e3:g} x {geometry.profile.thickness_m * 1e3:g} mm, "
+        f"density {geometry.profile.density_kg_m3:g} kg/m^3",
+        "  (exodrake/mass_properties.py); link masses [kg]: "
+        + ", ".join(f"{k} {v.mass_kg:.3f}" for k, v in masses.items()) + ".",
+        f"  The shank carries a {SOLE_LENGTH_M:g} x {SOLE_WIDTH_M:g} x {SOLE_THICKNESS_M:g} m "
+        "aluminium sole plate with a compliant hydroelastic contact box.",
+        "  The human leg's segment masses are not in this file: they are set per patient",
+        "  as parameters of the plant's context (exodrake.model.set_patient_masses).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def sdf_files(geometry: LegGeometry, source: str = "") -> dict[str, str]:
+    """File name -> text of every model file in sdf/."""
+    return {
+        "exoskeleton.sdf": sdf_text(geometry, closure="ball", source=source),
+        "exoskeleton_bushing.sdf": sdf_text(geometry, closure="bushing", source=source),
+        "leg.sdf": sdf_text(geometry, legs=("left",), closure="ball", source=source),
+    }
+
+
+# ---------------------------------------------------------------------------
+# Plant
+@dataclasses.dataclass
+class Machine:
+    """A finalized plant of the machine and the handles every stage needs."""
+
+    plant: object  # pydrake MultibodyPlant
+    scene_graph: object
+    model_instance: object
+    legs: tuple
+    frame_free: bool  # True when the frame translates (walking)
+
+    def body(self, name):
+        return self.plant.GetBodyByName(name, self.model_instance)
+
+    def joint(self, name):
+        return self.plant.GetJointByName(name, self.model_instance)
+
+
+def add_machine(builder_or_plant, geometry: LegGeometry, *, legs=LEGS, closure="ball",
+                frame_free=False, scene_graph=None, finalize=True) -> Machine:
+    """Parse the generated SDF into a plant (frame welded, or free to translate in x
+    and z without rotating), optionally finalize, and return the handles."""
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.tree import PrismaticJoint, SpatialInertia, UnitInertia
+
+    plant = builder_or_plant
+    parser = Parser(plant)
+    parser.SetAutoRenaming(False)
+    text = sdf_text(geometry, legs=legs, closure=closure)
+    (instance,) = parser.AddModelsFromString(text, "sdf")
+    frame = plant.GetBodyByName("frame", instance)
+    if not frame_free:
+        plant.WeldFrames(plant.world_frame(), frame.body_frame())
+    else:
+        # x then z prismatic pair through a massless-ish carriage; no rotation.
+        carriage = plant.AddRigidBody(
+            "carriage", instance,
+            SpatialInertia(1e-3, np.zeros(3), UnitInertia.SolidSphere(0.01)))
+        jx = plant.AddJoint(PrismaticJoint("frame_x", plant.world_frame(),
+                                           carriage.body_frame(), [1.0, 0.0, 0.0]))
+        jz = plant.AddJoint(PrismaticJoint("frame_z", carriage.body_frame(),
+                                           frame.body_frame(), [0.0, 0.0, 1.0]))
+        del jx, jz
+    if finalize:
+        plant.Finalize()
+    return Machine(plant, scene_graph, instance, tuple(legs), frame_free)
+
+
+def build_plant(geometry: LegGeometry, *, legs=LEGS, closure="ball", frame_free=False,
+                time_step_s=0.0, discrete_contact_approximation="sap"):
+    """A standalone finalized plant (no diagram) for kinematics and inverse dynamics."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(time_step_s)
+    if time_step_s > 0:
+        plant.set_discrete_contact_approximation(
+            _approximation(discrete_contact_approximation))
+    return add_machine(plant, geometry, legs=legs, closure=closure, frame_free=frame_free)
+
+
+def _approximation(name):
+    from pydrake.multibody.plant import DiscreteContactApproximation
+
+    return {"sap": DiscreteContactApproximation.kSap,
+            "lagged": DiscreteContactApproximation.kLagged,
+            "similar": DiscreteContactApproximation.kSimilar}[name]
+
+
+def set_patient_masses(machine: Machine, context, extra: dict[str, MassProperties]) -> None:
+    """Add mass properties (e.g. the human segments, in the body frames) to bodies as
+    parameters of ``context``: body name -> MassProperties in that body's frame.
+    Replaces any earlier call (starts from the default, exoskeleton-only inertia)."""
+    from pydrake.multibody.tree import RotationalInertia, SpatialInertia
+
+    plant = machine.plant
+    default = plant.CreateDefaultContext()
+    for name, mp in extra.items():
+        body = machine.body(name)
+        M0 = body.CalcSpatialInertiaInBodyFrame(default)  # about Bo, in B
+        c0 = np.array(M0.get_com())
+        base = MassProperties(M0.get_mass(), c0,
+                              M0.Shift(c0).CalcRotationalInertia().CopyToFullMatrix3())
+        total = base.combined(mp)
+        I = RotationalInertia(*np.diag(total.I_Bcm_B), total.I_Bcm_B[0, 1],
+                              total.I_Bcm_B[0, 2], total.I_Bcm_B[1, 2])
+        M = SpatialInertia.MakeFromCentralInertia(total.mass_kg, total.p_BoBcm_B, I)
+        body.SetSpatialInertiaInBodyFrame(context, M)
+
+
+# ---------------------------------------------------------------------------
+# Drake-side loop solve, independent of the closed form
+@dataclasses.dataclass
+class LoopSolution:
+    """Tree coordinates satisfying the loop constraints at N crank samples."""
+
+    q: np.ndarray  # (N, nq) [rad]
+    v: np.ndarray  # (N, nv) [rad/s]
+    vdot: np.ndarray  # (N, nv) [rad/s^2]
+    max_gap_m: float  # largest loop-closure residual after Newton [m]
+
+
+def _loop_points(machine: Machine):
+    out = []
+    for leg in machine.legs:
+        for cname, (body_a, body_b, point) in LOOP_JOINTS.items():
+            out.append((f"{leg}_{cname}", f"{leg}_{body_a}", f"{leg}_{body_b}", point))
+    return out
+
+
+class LoopKinematics:
+    """Position, velocity and acceleration level loop equations of a machine, from
+    Drake's kinematics (no closed form used): the gaps p_WP - p_WQ (x and z of
+    each cut joint; y is identically zero for a planar chain and is dropped)."""
+
+    def __init__(self, machine: Machine, geometry: LegGeometry):
+        from pydrake.multibody.tree import JacobianWrtVariable
+
+        self.m = machine
+        self.plant = machine.plant
+        self.wrt = JacobianWrtVariable.kV
+        local = link_local_points(geometry)
+        self.cuts = []
+        for name, a, b, point in _loop_points(machine):
+            la, lb = a.split("_", 1)[1], b.split("_", 1)[1]
+            pa, pb = local[la][point], local[lb][point]
+            self.cuts.append((name, machine.body(a).body_frame(), np.array([pa[0], 0, pa[1]]),
+                              machine.body(b).body_frame(), np.array([pb[0], 0, pb[1]])))
+        crank = machine.joint("shaft_A")
+        self.crank_q = crank.position_start()
+        self.crank_v = crank.velocity_start()
+        nq = self.plant.num_positions()
+        self.dep_q = np.array([i for i in range(nq) if i != self.crank_q])
+        self.dep_v = np.array([i for i in range(self.plant.num_velocities())
+                               if i != self.crank_v])
+        if machine.frame_free:
+            raise ValueError("loop solve is for the fixed frame")
+
+    def gaps(self, ctx) -> np.ndarray:
+        W = self.plant.world_frame()
+        out = []
+        for _, fa, pa, fb, pb in self.cuts:
+            d = (self.plant.CalcPointsPositions(ctx, fa, pa, W)
+                 - self.plant.CalcPointsPositions(ctx, fb, pb, W)).ravel()
+            out.extend((d[0], d[2]))
+        return np.array(out)
+
+    def jacobian(self, ctx) -> np.ndarray:
+        W = self.plant.world_frame()
+        rows = []
+        for _, fa, pa, fb, pb in self.cuts:
+            J = (self.plant.CalcJacobianTranslationalVelocity(ctx, self.wrt, fa, pa, W, W)
+                 - self.plant.CalcJacobianTranslationalVelocity(ctx, self.wrt, fb, pb, W, W))
+            rows.extend((J[0], J[2]))
+        return np.array(rows)
+
+    def bias(self, ctx) -> np.ndarray:
+        W = self.plant.world_frame()
+        out = []
+        for _, fa, pa, fb, pb in self.cuts:
+            b = (self.plant.CalcBiasTranslationalAcceleration(ctx, self.wrt, fa, pa, W, W)
+                 - self.plant.CalcBiasTranslationalAcceleration(ctx, self.wrt, fb, pb, W, W)
+                 ).ravel()
+            out.extend((b[0], b[2]))
+        return np.array(out)
+
+    def solve(self, crank_angle_rad, crank_rate_rad_s, crank_accel_rad_s2, *,
+              tol_m=1e-13, max_iter=30) -> LoopSolution:
+        """Newton on the gaps, continued from the zero configuration (crank angle 0)
+        along the given crank angles, then velocity and acceleration from the loop
+        Jacobian: Jc v = 0, Jc vdot + Jcdot v = 0 with the crank's rate prescribed."""
+        plant = self.plant
+        ctx = plant.CreateDefaultContext()
+        phi = np.atleast_1d(np.asarray(crank_angle_rad, float))
+        n = phi.size
+        w = np.broadcast_to(np.asarray(crank_rate_rad_s, float), (n,))
+        al = np.broadcast_to(np.asarray(crank_accel_rad_s2, float), (n,))
+        nq, nv = plant.num_positions(), plant.num_velocities()
+        q = np.zeros(nq)
+        Q, V, VD = np.zeros((n, nq)), np.zeros((n, nv)), np.zeros((n, nv))
+        max_gap = 0.0
+        # Continue from phi = 0 towards the first sample in small steps, then along.
+        path = list(np.linspace(0.0, phi[0], max(2, int(abs(phi[0]) / 0.05) + 2))[1:]) \
+            if phi[0] != 0.0 else []
+        targets = [(p, None) for p in path] + [(p, i) for i, p in enumerate(phi)]
+        prev = 0.0
+        for p, i in targets:
+            # Big jumps between samples are subdivided so Newton stays on the branch.
+            steps = max(1, int(math.ceil(abs(p - prev) / 0.05)))
+            for s in range(1, steps + 1):
+                q[self.crank_q] = prev + (p - prev) * s / steps
+                for _ in range(max_iter):
+                    plant.SetPositions(ctx, q)
+                    g = self.gaps(ctx)
+                    if np.max(np.abs(g)) < tol_m:
+                        break
+                    J = self.jacobian(ctx)[:, self.dep_v]
+                    q[self.dep_q] -= np.linalg.solve(J, g)
+                else:
+                    raise RuntimeError(
+                        f"Drake loop solve did not converge at crank angle {q[self.crank_q]:.6f} rad "
+                        f"(gap {np.max(np.abs(g)):.3e} m)")
+            prev = p
+            if i is None:
+                continue
+            plant.SetPositions(ctx, q)
+            max_gap = max(max_gap, float(np.max(np.abs(self.gaps(ctx)))))
+            J = self.jacobian(ctx)
+            Jd, jc = J[:, self.dep_v], J[:, self.crank_v]
+            v = np.zeros(nv)
+            v[self.crank_v] = w[i]
+            v[self.dep_v] = np.linalg.solve(Jd, -jc * w[i])
+            plant.SetVelocities(ctx, v)
+            vd = np.zeros(nv)
+            vd[self.crank_v] = al[i]
+            vd[self.dep_v] = np.linalg.solve(Jd, -jc * al[i] - self.bias(ctx))
+            Q[i], V[i], VD[i] = q, v, vd
+        return LoopSolution(Q, V, VD, max_gap)
+
+
+def drake_vs_closed_form(geometry: LegGeometry, crank_angles_rad, crank_rate_rad_s=4.0,
+                         crank_accel_rad_s2=0.0) -> dict:
+    """Compare the Drake loop solve of the two-leg machine with the closed form.
+
+    Returns the largest position error of any joint point of either leg [m] and the
+    largest relative velocity and acceleration errors of the foot points M [-]."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    machine = build_plant(geometry)
+    lk = LoopKinematics(machine, geometry)
+    phi = np.atleast_1d(np.asarray(crank_angles_rad, float))
+    sol = lk.solve(phi, crank_rate_rad_s, crank_accel_rad_s2)
+    plant = machine.plant
+    ctx = plant.CreateDefaultContext()
+    W = plant.world_frame()
+    local = link_local_points(geometry)
+    # Every point, from the body that carries it (the first link listing it).
+    carriers = {}
+    for link, pts in local.items():
+        for pname, uv in pts.items():
+            carriers.setdefault(pname, (link, uv))
+    pos_err, vel_err, acc_err = 0.0, 0.0, 0.0
+    closed = {leg: solve_leg(geometry, phi + off, crank_rate_rad_s, crank_accel_rad_s2)
+              for leg, off in (("left", 0.0), ("right", math.pi))}
+    for i in range(phi.size):
+        plant.SetPositions(ctx, sol.q[i])
+        plant.SetVelocities(ctx, sol.v[i])
+        for leg in machine.legs:
+            kin = closed[leg]
+            for pname, (link, uv) in carriers.items():
+                if link == "crank_AB":
+                    frame = machine.body("shaft").body_frame()
+                    p_B = np.array([uv[0] * (1 if leg == "left" else -1), 0.0, 0.0])
+                else:
+                    frame = machine.body(f"{leg}_{link}").body_frame()
+                    p_B = np.array([uv[0], 0.0, uv[1]])
+                p = plant.CalcPointsPositions(ctx, frame, p_B, W).ravel()
+                pos_err = max(pos_err, float(np.max(np.abs(p[[0, 2]] - kin.p_AoP_W[pname][i]))))
+            frame = machine.body(f"{leg}_shank_LKM").body_frame()
+            uv = local["shank_LKM"]["M"]
+            pM = np.array([uv[0], 0.0, uv[1]])
+            J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, frame, pM,
+                                                        W, W)
+            b = plant.CalcBiasTranslationalAcceleration(ctx, JacobianWrtVariable.kV, frame, pM,
+                                                        W, W).ravel()
+            vM = (J @ sol.v[i])[[0, 2]]
+            aM = (J @ sol.vdot[i] + b)[[0, 2]]
+            vref, aref = kin.v_WP["M"][i], kin.a_WP["M"][i]
+            vel_err = max(vel_err, float(np.linalg.norm(vM - vref) / max(np.linalg.norm(vref), 1e-12)))
+            acc_err = max(acc_err, float(np.linalg.norm(aM - aref) / max(np.linalg.norm(aref), 1e-12)))
+    return {"max_position_error_m": pos_err, "max_velocity_rel_error": vel_err,
+            "max_acceleration_rel_error": acc_err, "max_loop_gap_m": sol.max_gap_m,
+            "samples": int(phi.size)}
+
+
+def write_sdf_files(geometry: LegGeometry, out_dir: Path = SDF_DIR, source: str = "") -> list:
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in sdf_files(geometry, source=source).items():
+        (out_dir / name).write_text(text)
+        written.append(out_dir / name)
+    return written

@@ -1,0 +1,49 @@
+"""``exodrake sdf``: write the SDFormat models in sdf/ from a geometry file.
+
+The geometry YAML is the single source of truth; tests/test_model.py checks that
+the committed sdf/ files equal what this command writes from the reference
+geometry.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from exodrake.geometry import REFERENCE_GEOMETRY_FILE, REPO_ROOT, load_geometry
+from exodrake.model import SDF_DIR, sdf_files
+from exodrake.outputs import atomic_output_dir
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--geometry", type=Path, default=REFERENCE_GEOMETRY_FILE,
+                        help="geometry YAML file (lengths in m); default: the reference")
+    parser.add_argument("--out", type=Path, default=SDF_DIR,
+                        help="folder to write the .sdf files into (default: sdf/)")
+
+
+def source_label(path: Path) -> str:
+    """How the SDF header names its geometry file (repository-relative if inside)."""
+    path = Path(path).resolve()
+    try:
+        return str(path.relative_to(REPO_ROOT))
+    except ValueError:
+        return path.name
+
+
+def run(*, geometry_file: Path, out_dir: Path) -> list[Path]:
+    geometry = load_geometry(geometry_file)
+    files = sdf_files(geometry, source=source_label(geometry_file))
+    keep = [p for p in Path(out_dir).glob("*") if p.suffix != ".sdf"] if Path(out_dir).is_dir() else []
+    with atomic_output_dir(out_dir) as tmp:
+        for p in keep:  # e.g. sdf/README.md survives a regeneration
+            (tmp / p.name).write_bytes(p.read_bytes())
+        for name, text in files.items():
+            (tmp / name).write_text(text)
+    return [Path(out_dir) / n for n in files]
+
+
+def run_from_args(args) -> int:
+    written = run(geometry_file=args.geometry, out_dir=args.out)
+    for p in written:
+        print(f"wrote {p}")
+    return 0
