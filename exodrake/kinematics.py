@@ -88,7 +88,9 @@ class LegKinematics:
         foot swings back (flexion); negative is hyperextension."""
         t = self.p_AoP_W["L"] - self.p_AoP_W["F"]
         s = self.p_AoP_W["M"] - self.p_AoP_W["L"]
-        return np.degrees(np.arctan2(t[:, 0] * s[:, 1] - t[:, 1] * s[:, 0],
+        # Flexion turns the shank clockwise from the thigh (x right, z up), so the
+        # signed angle is measured from s to t: sin = s x t.
+        return np.degrees(np.arctan2(s[:, 0] * t[:, 1] - s[:, 1] * t[:, 0],
                                      t[:, 0] * s[:, 0] + t[:, 1] * s[:, 1]))
 
 
