@@ -1,0 +1,59 @@
+# Example safety limits for `exodrake report --limits` and `exodrake check --limits`.
+#
+# Allowable PEAK loads of the machine, SI units.  Loaded with Drake's typed YAML
+# loader into exodrake.limits.Limits: an unknown key is an error, every value must be
+# given and > 0, and every joint must have a limit.  A joint's limit applies to both
+# legs, in the fixed-frame and in the walking results alike.
+#
+# These are DESIGN ALLOWABLES FOR ASSUMED COMPONENTS, not figures from the paper
+# (which gives none) and not tuned to any result.  Each one names the component it
+# assumes and the rating it comes from; replace them with the ratings of the parts
+# actually fitted.
+#
+# Joints of the legs (B, C, D, E, F6, G, H, I, J, K, hip, knee): every pin joint
+#   turns on a pair of 608 deep-groove ball bearings (8 mm bore, 22 mm outside,
+#   7 mm wide), one each side of the joint.  Basic static load rating C0 = 1.37 kN
+#   per bearing (SKF rolling bearings catalogue, bearing 608).  The joints oscillate
+#   slowly and carry a load that cycles every step, so the static rating governs,
+#   with a static safety factor s0 = 2 (the catalogue's guidance for high demands on
+#   smooth running and for shock loads; a patient stumbling is one):
+#       limit = 2 bearings x 1.37 kN / 2 = 1370 N  (resultant pin force).
+# Shaft bearing A (shaft_A): the 25 mm shaft runs in a pair of 6005 deep-groove ball
+#   bearings, C0 = 6.55 kN each (SKF catalogue, bearing 6005), s0 = 2:
+#       limit = 2 x 6.55 kN / 2 = 6550 N.
+# Shaft torque: the gearhead is the weakest part of the drive.  model.py assumes a
+#   100 W brushless motor with a planetary head (1.5 kg together); a 52 mm planetary
+#   gearhead of that class is rated 30 N m continuous and 45 N m intermittent output
+#   torque (maxon GP 52 C data sheet).  The peak is held to the intermittent rating:
+#       limit = 45 N m.  (The shaft itself, a 25 x 3 mm steel tube of S235, yields in
+#   torsion at about 280 N m: tau_y = 0.577 x 235 MPa times the polar section modulus
+#   pi (D^4 - d^4) / (16 D) = 2.04e-6 m^3; it is not the limit.)
+# Motor power: the assumed motor's rated output, 100 W.  Peak mechanical power at
+#   the shaft is held to it (a conservative choice: brushless motors tolerate short
+#   overloads, which this limit does not rely on).
+# Contact pressure: the sole's rubber pad (the compliant hydroelastic layer of the
+#   model, modulus 5 MPa).  A solid, unreinforced 60 Shore A rubber pad is commonly
+#   worked at about 1 MPa average compressive stress; the peak of the hydroelastic
+#   pressure field is held to 1.0 MPa (assumed; use the pad supplier's figure).
+basis: >-
+  Example design allowables for assumed components (analyses/limits.yaml):
+  pin joints on two 608 ball bearings each (C0 1.37 kN, static safety factor 2),
+  shaft on two 6005 bearings (C0 6.55 kN, s0 2), a 52 mm planetary gearhead
+  (45 N m intermittent), a 100 W motor, a 60 Shore A rubber sole pad (1 MPa).
+joint_peak_force_N:
+  shaft_A: 6550.0
+  B: 1370.0
+  C: 1370.0
+  D: 1370.0
+  E: 1370.0
+  F6: 1370.0
+  G: 1370.0
+  H: 1370.0
+  I: 1370.0
+  J: 1370.0
+  K: 1370.0
+  hip: 1370.0
+  knee: 1370.0
+shaft_peak_torque_Nm: 45.0
+motor_peak_power_W: 100.0
+contact_peak_pressure_Pa: 1.0e6

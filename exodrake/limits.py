@@ -1,0 +1,150 @@
+"""Safety limits: allowable peak loads of the machine, and the check of a result's
+peak loads against them.
+
+A limits file (an example with its basis is ``analyses/limits.yaml``) is loaded
+with Drake's typed loader into :class:`Limits`: unknown keys are an error, every
+value must be given (the defaults are NaN and rejected), and every joint of the
+machine must have a limit.  :func:`check_limits` is pure: the report's figures
+(a flat ``name -> value`` dict, :mod:`exodrake.pipelines.report`) and the limits
+in, one :class:`LimitCheck` per limited figure out.
+
+Figure names checked (``<leg>`` is ``left`` or ``right``, ``<joint>`` a key of
+:data:`LEG_JOINT_NAMES`):
+
+=====================================  ==========================================
+figure                                 limit
+=====================================  ==========================================
+``fixed.peak_force_N.shaft_A``         ``joint_peak_force_N["shaft_A"]``
+``fixed.peak_force_N.<leg>_<joint>``   ``joint_peak_force_N[<joint>]``
+``walk.peak_force_N.<leg>_<joint>``    ``joint_peak_force_N[<joint>]``
+``fixed.peak_crank_torque_Nm``,        ``shaft_peak_torque_Nm``
+``walk.peak_crank_torque_Nm``
+``fixed.peak_crank_power_W``,          ``motor_peak_power_W``
+``walk.peak_crank_power_W``
+``walk.peak_contact_pressure_Pa``      ``contact_peak_pressure_Pa``
+=====================================  ==========================================
+
+A figure that is absent (walking not run) is not checked; a figure that is present
+but null (the stage could not compute it) fails the check, never passes silently.
+"""
+
+# No "from __future__ import annotations" here: Drake's yaml_load_typed reads the
+# dataclass field types, and string annotations confuse it.
+import dataclasses
+import math
+from pathlib import Path
+
+from exodrake.outputs import UsageError
+
+#: The revolute joints of one leg, as the dynamics names them (issue #3): hip F and
+#: knee L by name, the others by their letter (F6: link 6's pivot, coaxial with F).
+LEG_JOINT_NAMES = ("B", "C", "D", "E", "F6", "G", "H", "I", "J", "K", "hip", "knee")
+#: Joints not on a leg: the shaft bearing A.
+MACHINE_JOINT_NAMES = ("shaft_A",)
+LEGS = ("left", "right")
+SCENARIOS = ("fixed", "walk")
+
+
+@dataclasses.dataclass
+class Limits:
+    """Allowable peak loads; every value must be given (NaN is rejected)."""
+
+    basis: str = ""  # what the values are based on (free text, shown in the report)
+    # Peak resultant pin force per joint, both legs alike [N]; keys: LEG_JOINT_NAMES
+    # and MACHINE_JOINT_NAMES, every one of them.
+    joint_peak_force_N: dict[str, float] = dataclasses.field(default_factory=dict)
+    shaft_peak_torque_Nm: float = math.nan  # peak |crank torque| on the shaft [N m]
+    motor_peak_power_W: float = math.nan  # peak |mechanical power| at the shaft [W]
+    contact_peak_pressure_Pa: float = math.nan  # peak sole-ground contact pressure [Pa]
+
+
+@dataclasses.dataclass
+class LimitCheck:
+    """One figure against its limit."""
+
+    figure: str  # figure name in the report summary, e.g. "walk.peak_force_N.left_hip"
+    quantity: str  # what is limited, e.g. "left_hip" or "shaft torque"
+    value: float | None  # the result's peak [unit]; None if the stage could not compute it
+    limit: float  # the allowable peak [unit]
+    unit: str  # "N", "N m", "W" or "Pa"
+    margin: float | None  # limit - value [unit]; negative when exceeded
+    margin_fraction: float | None  # margin / limit [-]
+    passed: bool  # value is a number and value <= limit
+
+
+def validate_limits(limits: Limits, source: str = "limits") -> Limits:
+    """Every value finite and > 0 and every joint present; :class:`UsageError`
+    naming the file, the field, the value and what is allowed."""
+    known = set(LEG_JOINT_NAMES) | set(MACHINE_JOINT_NAMES)
+    for key in limits.joint_peak_force_N:
+        if key not in known:
+            raise UsageError(
+                f"{source}: joint_peak_force_N has unknown joint {key!r}: allowed are "
+                + ", ".join(sorted(known)))
+    for key in MACHINE_JOINT_NAMES + LEG_JOINT_NAMES:
+        if key not in limits.joint_peak_force_N:
+            raise UsageError(
+                f"{source}: joint_peak_force_N lacks joint {key!r}: every joint needs a "
+                "limit in N")
+    values = {f"joint_peak_force_N.{k}": v for k, v in limits.joint_peak_force_N.items()}
+    values.update(shaft_peak_torque_Nm=limits.shaft_peak_torque_Nm,
+                  motor_peak_power_W=limits.motor_peak_power_W,
+                  contact_peak_pressure_Pa=limits.contact_peak_pressure_Pa)
+    for name, value in values.items():
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise UsageError(
+                f"{source}: {name} = {value!r}: allowed is a finite number > 0 "
+                "(missing values are NaN)")
+    return limits
+
+
+def load_limits(path: str | Path) -> Limits:
+    """Load and validate a limits YAML file (:class:`UsageError` on any problem)."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    path = Path(path)
+    if not path.is_file():
+        raise UsageError(f"--limits '{path}' does not exist or is not a file")
+    try:
+        limits = yaml_load_typed(schema=Limits, filename=str(path))
+    except (RuntimeError, ValueError, TypeError, AssertionError) as e:
+        raise UsageError(f"--limits '{path}': {e}") from None
+    return validate_limits(limits, source=f"--limits '{path}'")
+
+
+def limits_table(limits: Limits) -> dict[str, tuple[float, str, str]]:
+    """Figure name -> (limit, unit, quantity) for every figure that has a limit."""
+    table = {}
+    for scenario in SCENARIOS:
+        for leg in LEGS:
+            for joint in LEG_JOINT_NAMES:
+                table[f"{scenario}.peak_force_N.{leg}_{joint}"] = (
+                    limits.joint_peak_force_N[joint], "N", f"{leg}_{joint} force")
+        table[f"{scenario}.peak_crank_torque_Nm"] = (
+            limits.shaft_peak_torque_Nm, "N m", "shaft torque")
+        table[f"{scenario}.peak_crank_power_W"] = (
+            limits.motor_peak_power_W, "W", "shaft power")
+    for joint in MACHINE_JOINT_NAMES:
+        table[f"fixed.peak_force_N.{joint}"] = (
+            limits.joint_peak_force_N[joint], "N", f"{joint} force")
+    table["walk.peak_contact_pressure_Pa"] = (
+        limits.contact_peak_pressure_Pa, "Pa", "contact pressure")
+    return table
+
+
+def check_limits(figures: dict, limits: Limits) -> list[LimitCheck]:
+    """Every limited figure present in ``figures`` against its limit, in the
+    order of :func:`limits_table`.  Pure."""
+    out = []
+    for name, (limit, unit, quantity) in limits_table(limits).items():
+        if name not in figures:
+            continue
+        value = figures[name]
+        if value is None or not math.isfinite(float(value)):
+            out.append(LimitCheck(name, quantity, None, limit, unit, None, None, False))
+            continue
+        value = float(value)
+        margin = limit - value
+        out.append(LimitCheck(name, quantity, value, limit, unit, margin, margin / limit,
+                              value <= limit))
+    return out
