@@ -1,0 +1,744 @@
+"""``exodrake report``: one self-contained HTML report for one patient.
+
+    exodrake report --patient-mass KG [--patient-height M] [--patient-id ID]
+                    [--walk | --no-walk] [--steps N] [--limits FILE]
+                    [--geometry FILE] [--out DIR]
+
+Runs ``exodrake kinematics``, ``exodrake dynamics`` and (unless ``--no-walk``)
+``exodrake walk`` into subfolders of a temporary folder, then writes beside them
+
+- ``index.html``: the report (:func:`exodrake.report.render_report`), needing no
+  network: a summary first (peak shaft torque, peak hip and knee force per leg,
+  pass or fail against the limits with each margin), the resolved configuration,
+  kinematics, dynamics, joint loads, walking, validation, the paper's figures
+  beside ours, provenance;
+- ``summary.json``: the report's figures (a flat ``name -> value`` map that
+  ``exodrake check`` and ``exodrake nightly`` read), limit checks, validation
+  checks, the paper comparison, the resolved configuration and its hash,
+  provenance;
+- the stages' CSVs (``kinematics.csv``, ``dynamics.csv``, ``walk.csv``) and the
+  walk's ``animation.html``, moved up from the stage folders ``kinematics/``,
+  ``dynamics/`` and ``walk/``, which keep everything else the stages wrote.
+
+The temporary folder is renamed onto ``--out`` (default ``reports/<id or
+mass>/``) only when everything is written.  Progress goes to stderr.
+
+Figures (names in ``summary.json["figures"]``; peaks are of the magnitude)
+--------------------------------------------------------------------------
+``kinematics.<field>``: gait figures of the foot path, frame fixed;
+``fixed.peak_crank_torque_Nm``, ``fixed.peak_crank_power_W``,
+``fixed.peak_force_N.<joint>`` (every joint, resultant), ``fixed.peak_Fx_N.<joint>``,
+``fixed.peak_Fz_N.<joint>``: from ``dynamics.csv``; ``fixed.<motor sizing field>``
+from the dynamics summary; ``walk.*`` likewise from the walk.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import importlib.metadata
+import json
+import math
+import os
+import shlex
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from exodrake import report as html_report
+from exodrake.anthropometry import DEFAULT_ANTHROPOMETRY, PatientConfig, fit_warnings, \
+    validate_patient
+from exodrake.cli import patient_height_m, patient_mass_kg, ranged_int
+from exodrake.geometry import REFERENCE_GEOMETRY_FILE, REPO_ROOT, load_geometry
+from exodrake.limits import Limits, check_limits, limits_table, load_limits
+from exodrake.outputs import UsageError, atomic_output_dir, write_json
+from exodrake.report import Check, PaperFigure, Plot, ReportData, Section, Table, fmt
+
+DEFAULT_LIMITS_FILE = REPO_ROOT / "analyses" / "limits.yaml"
+DEFAULT_REPORTS_DIR = Path("reports")
+KINEMATICS_SAMPLES = 360  # rows of the report's kinematics.csv [-]
+CRANK_SPEED_RAD_S = 4.0  # the paper's shaft speed [rad/s]
+WALK_STEPS = 5  # the paper's walk: 5 steps over 1500 mm [-]
+STEPS_RANGE = (1, 50)
+
+#: Drake against the closed form (issue #2 item 6): joint positions within 1e-9 m,
+#: foot velocity and acceleration within 1e-8 relative.
+KINEMATICS_TOLERANCES = {
+    "max_drake_vs_closed_form_error_m": ("Drake vs closed form: joint position", 1e-9, "m"),
+    "max_drake_vs_closed_form_velocity_rel_error":
+        ("Drake vs closed form: foot velocity", 1e-8, "-"),
+    "max_drake_vs_closed_form_acceleration_rel_error":
+        ("Drake vs closed form: foot acceleration", 1e-8, "-"),
+}
+#: The paper's figures (shared/seed, sections 3 and 4) and how close ours must be:
+#: frame fixed, issue #2's design tolerances; walking, issue #4's 10 %.
+PAPER = {
+    "step_height_m": 0.050,  # "pitch height is 50 mm" (fixed frame, and walking)
+    "step_length_m": 0.150,  # "pitch length is 150 mm" (fixed frame)
+    "walk_steps": 5,  # "the exoskeleton performs 5 steps"
+    "walk_distance_m": 1.500,  # "travels a distance of 1500 mm"
+}
+FIXED_STEP_HEIGHT_TOL_M = 0.002
+FIXED_STEP_LENGTH_TOL_M = 0.005
+WALK_REL_TOL = 0.10
+HIP_KNEE = ("left_hip", "right_hip", "left_knee", "right_knee")
+
+
+@dataclasses.dataclass
+class ReportConfig:
+    """What one report runs (every field has a default except the patient mass)."""
+
+    patient: PatientConfig = dataclasses.field(default_factory=PatientConfig)
+    patient_id: str = ""  # free text, shown escaped; the folder name is its safe form
+    walk: bool = True  # include the walking simulation (issue #4)
+    walk_steps: int = WALK_STEPS  # crank revolutions walked [-]
+    crank_speed_rad_s: float = CRANK_SPEED_RAD_S  # [rad/s]
+    kinematics_samples: int = KINEMATICS_SAMPLES  # rows of kinematics.csv [-]
+    geometry_file: str = str(REFERENCE_GEOMETRY_FILE)
+    limits_file: str = str(DEFAULT_LIMITS_FILE)
+
+
+# ---------------------------------------------------------------------------
+# Command line
+def add_arguments(parser) -> None:
+    parser.add_argument("--patient-mass", required=True, type=patient_mass_kg, metavar="KG",
+                        help="patient body mass [kg], 30-200")
+    parser.add_argument("--patient-height", type=patient_height_m, default=1.75, metavar="M",
+                        help="patient standing height [m], 1.2-2.1 (default 1.75)")
+    parser.add_argument("--patient-id", default="", metavar="ID",
+                        help="patient identifier shown in the report; its safe form names "
+                             "the default folder")
+    walk = parser.add_mutually_exclusive_group()
+    walk.add_argument("--walk", dest="walk", action="store_true", default=True,
+                      help="include walking on the floor (the default)")
+    walk.add_argument("--no-walk", dest="walk", action="store_false",
+                      help="frame fixed only: kinematics and dynamics")
+    parser.add_argument("--steps", type=ranged_int("--steps", *STEPS_RANGE),
+                        default=WALK_STEPS, metavar="N",
+                        help=f"walking: crank revolutions, {STEPS_RANGE[0]}-{STEPS_RANGE[1]} "
+                             f"(default {WALK_STEPS}, the paper's)")
+    parser.add_argument("--limits", type=Path, default=DEFAULT_LIMITS_FILE, metavar="FILE",
+                        help="safety limits YAML (default analyses/limits.yaml)")
+    parser.add_argument("--geometry", type=Path, default=REFERENCE_GEOMETRY_FILE,
+                        metavar="FILE", help="leg geometry YAML, lengths in m "
+                                             "(default analyses/reference_geometry.yaml)")
+    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
+                        help="folder to write (default reports/<safe id or mass>/); "
+                             "replaced only once everything is written")
+
+
+def config_from_args(args) -> ReportConfig:
+    return ReportConfig(
+        patient=PatientConfig(patient_mass_kg=args.patient_mass,
+                              patient_height_m=args.patient_height,
+                              anthropometry=DEFAULT_ANTHROPOMETRY),
+        patient_id=args.patient_id, walk=args.walk, walk_steps=args.steps,
+        geometry_file=str(args.geometry), limits_file=str(args.limits))
+
+
+def default_out_dir(config: ReportConfig) -> Path:
+    """``reports/<safe id>`` or, without an id, ``reports/<mass>kg``."""
+    if config.patient_id:
+        name = html_report.safe_name(config.patient_id)
+        if not name:
+            raise UsageError(
+                f"--patient-id = {config.patient_id!r}: allowed is text with at least one "
+                "letter or digit (it names the report folder)")
+    else:
+        name = f"{config.patient.patient_mass_kg:g}kg"
+    return DEFAULT_REPORTS_DIR / name
+
+
+def command_line(config: ReportConfig, out_dir: Path) -> str:
+    """The command that reproduces this report (explicit options, resolved)."""
+    argv = ["exodrake", "report", "--patient-mass", f"{config.patient.patient_mass_kg:g}",
+            "--patient-height", f"{config.patient.patient_height_m:g}"]
+    if config.patient_id:
+        argv += ["--patient-id", config.patient_id]
+    argv += ["--walk", "--steps", str(config.walk_steps)] if config.walk else ["--no-walk"]
+    argv += ["--limits", config.limits_file, "--geometry", config.geometry_file,
+             "--out", str(out_dir)]
+    return shlex.join(argv)
+
+
+def run_from_args(args) -> int:
+    config = config_from_args(args)
+    out_dir = args.out if args.out is not None else default_out_dir(config)
+    summary = run(config=config, out_dir=out_dir)
+    limits = summary["limits"]
+    if limits["passed"] is False:
+        for c in limits["checks"]:
+            if not c["passed"]:
+                print(f"exodrake report: limit exceeded: {c['quantity']} ({c['figure']}) "
+                      f"{fmt(c['value'])} {c['unit']} > limit {fmt(c['limit'])} {c['unit']}, "
+                      f"margin {fmt(c['margin'])} {c['unit']}", file=sys.stderr)
+    print(f"exodrake report: wrote {Path(out_dir).resolve() / 'index.html'}")
+    return 0
+
+
+# ---------------------------------------------------------------------------
+# The report
+class Progress:
+    """Numbered progress lines on stderr, with the time each stage took."""
+
+    def __init__(self, total: int, stream=None, prefix: str = "exodrake report"):
+        self.total, self.n, self.stream, self.prefix = total, 0, stream, prefix
+        self.t0 = None
+
+    def start(self, what: str) -> None:
+        self.n += 1
+        self.t0 = time.perf_counter()
+        print(f"{self.prefix}: [{self.n}/{self.total}] {what} ...",
+              file=self.stream or sys.stderr, flush=True)
+
+    def done(self, what: str = "done") -> None:
+        dt = time.perf_counter() - self.t0
+        print(f"{self.prefix}: [{self.n}/{self.total}] {what} ({dt:.1f} s)",
+              file=self.stream or sys.stderr, flush=True)
+
+
+def run(*, config: ReportConfig, out_dir: str | Path, progress_stream=None,
+        dynamics_module=None, walk_module=None) -> dict:
+    """Run the stages for ``config`` and write the report folder ``out_dir``.
+
+    ``dynamics_module`` / ``walk_module`` override the stage modules (default:
+    :mod:`exodrake.pipelines.dynamics`, :mod:`exodrake.pipelines.walk`).
+    Returns the report summary (as written to ``summary.json``)."""
+    out_dir = Path(out_dir)
+    # Validate every input before anything is created on disk.
+    validate_patient(config.patient)
+    geometry = load_geometry(config.geometry_file)
+    limits = load_limits(config.limits_file)
+    if config.patient_id and not html_report.safe_name(config.patient_id):
+        default_out_dir(config)  # raises the --patient-id error
+    warnings = fit_warnings(config.patient, geometry)
+    progress = Progress(4 if config.walk else 3, progress_stream)
+
+    with atomic_output_dir(out_dir) as tmp:
+        # Stage 1: kinematics, frame fixed.
+        from exodrake.pipelines import kinematics
+
+        progress.start("kinematics (frame fixed)")
+        kin_summary = kinematics.run(geometry=config.geometry_file,
+                                     samples=config.kinematics_samples,
+                                     crank_speed_rad_s=config.crank_speed_rad_s,
+                                     out_dir=tmp / "kinematics")
+        progress.done()
+
+        # Stage 2: inverse dynamics, frame fixed.
+        progress.start("dynamics (frame fixed)")
+        dyn = run_dynamics_stage(config, tmp / "dynamics", dynamics_module)
+        progress.done(dyn.status)
+
+        # Stage 3: walking on the floor.
+        if config.walk:
+            progress.start(f"walking ({config.walk_steps} steps)")
+            walk = run_walk_stage(config, tmp / "walk", walk_module)
+            progress.done(walk.status)
+        else:
+            walk = StageResult("not run: --no-walk", None, None)
+
+        # Stage 4: figures, checks, limits, and the pages.
+        progress.start("report")
+        summary, data = build_report(config=config, geometry=geometry, limits=limits,
+                                     kin_summary=kin_summary, kin_dir=tmp / "kinematics",
+                                     dyn=dyn, walk=walk, warnings=warnings,
+                                     out_dir=out_dir)
+        move_up(tmp, ("kinematics/kinematics.csv", "dynamics/dynamics.csv",
+                      "walk/walk.csv", "walk/animation.html"))
+        data.files = listing(tmp)
+        write_json(tmp / "summary.json", summary)
+        (tmp / "index.html").write_text(html_report.render_report(data), encoding="utf-8")
+        progress.done(f"wrote {out_dir}")
+    return summary
+
+
+@dataclasses.dataclass
+class StageResult:
+    status: str  # "done" or why not ("not run: ...", "unavailable: ...")
+    summary: dict | None  # the stage's summary.json
+    folder: Path | None  # where it wrote
+
+
+def _stage_module(name: str, override):
+    """The stage's pipeline module, or the reason it cannot be imported."""
+    if override is not None:
+        return override, ""
+    try:
+        return importlib.import_module(f"exodrake.pipelines.{name}"), ""
+    except ImportError as e:
+        return None, f"unavailable: exodrake.pipelines.{name} cannot be imported ({e})"
+
+
+def run_dynamics_stage(config: ReportConfig, folder: Path, module=None) -> StageResult:
+    module, reason = _stage_module("dynamics", module)
+    if module is None:
+        return StageResult(reason, None, None)
+    summary = module.run(
+        patient=config.patient, geometry=config.geometry_file,
+        crank_speed_rad_s=config.crank_speed_rad_s, out_dir=folder)
+    return StageResult("done", summary, folder)
+
+
+def run_walk_stage(config: ReportConfig, folder: Path, module=None) -> StageResult:
+    module, reason = _stage_module("walk", module)
+    if module is None:
+        return StageResult(reason, None, None)
+    summary = module.run(
+        patient=config.patient, geometry=config.geometry_file, steps=config.walk_steps,
+        crank_speed_rad_s=config.crank_speed_rad_s, out_dir=folder)
+    return StageResult("done", summary, folder)
+
+
+def move_up(tmp: Path, relative_paths) -> None:
+    for rel in relative_paths:
+        src = tmp / rel
+        if src.is_file():
+            os.replace(src, tmp / src.name)
+
+
+def listing(folder: Path) -> list:
+    """(relative href, description) of every file in the report folder."""
+    described = {
+        "summary.json": "the report's figures, checks, limits, configuration, provenance",
+        "kinematics.csv": "kinematics, frame fixed (exodrake kinematics)",
+        "dynamics.csv": "torque, power, energies and every joint force, frame fixed "
+                        "(exodrake dynamics)",
+        "walk.csv": "walking on the floor (exodrake walk)",
+        "animation.html": "the walk as a Meshcat recording (self-contained; opens offline)",
+    }
+    out = [("summary.json", described["summary.json"])]
+    for path in sorted(folder.rglob("*")):
+        rel = path.relative_to(folder).as_posix()
+        if path.is_file() and rel not in ("summary.json", "index.html"):
+            out.append((rel, described.get(rel, f"written by the {rel.split('/')[0]} stage"
+                                           if "/" in rel else "")))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Figures from the stages' outputs
+def peaks_from_table(table: pd.DataFrame, scenario: str) -> dict:
+    """Peak |value| of the crank torque, power and every joint force column of a
+    stage's CSV (``<joint>_F_N``, ``<joint>_Fx_N``, ``<joint>_Fz_N``), with the
+    time and crank angle of each peak: (figures, where)."""
+    figures, where = {}, {}
+
+    def peak(column, figure):
+        values = table[column].to_numpy(float)
+        i = int(np.nanargmax(np.abs(values)))
+        figures[figure] = float(abs(values[i]))
+        where[figure] = {k: float(table[k].iloc[i]) for k in ("time_s", "crank_angle_rad")
+                         if k in table}
+
+    for column, name in (("crank_torque_Nm", "peak_crank_torque_Nm"),
+                         ("crank_power_W", "peak_crank_power_W")):
+        if column in table:
+            peak(column, f"{scenario}.{name}")
+    for column in table.columns:
+        for suffix, name in (("_F_N", "peak_force_N"), ("_Fx_N", "peak_Fx_N"),
+                             ("_Fz_N", "peak_Fz_N")):
+            if column.endswith(suffix):
+                peak(column, f"{scenario}.{name}.{column[:-len(suffix)]}")
+    return figures, where
+
+
+def joint_names(figures: dict, scenario: str) -> list:
+    prefix = f"{scenario}.peak_force_N."
+    return [k[len(prefix):] for k in figures if k.startswith(prefix)]
+
+
+def _numbers(d: dict, prefix: str) -> dict:
+    """Every finite number at the top level of a summary (and one level of nested
+    dicts), as figures ``prefix.key`` / ``prefix.key.sub``."""
+    out = {}
+    for key, value in d.items():
+        if isinstance(value, bool):
+            continue
+        if isinstance(value, (int, float)):
+            if math.isfinite(value):
+                out[f"{prefix}.{key}"] = float(value)
+        elif isinstance(value, dict):
+            for sub, v in value.items():
+                if isinstance(v, (int, float)) and not isinstance(v, bool) and \
+                        math.isfinite(v):
+                    out[f"{prefix}.{key}.{sub}"] = float(v)
+    return out
+
+
+KINEMATICS_FIGURES = ("step_height_m", "step_length_m", "stance_fraction",
+                      "stance_flatness_m", "hip_range_deg", "knee_range_deg",
+                      "min_transmission_angle_deg", "thigh_FL_m", "shank_LM_m")
+
+
+def kinematics_figures(kin_summary: dict) -> dict:
+    return {f"kinematics.{k}": float(kin_summary[k]) for k in KINEMATICS_FIGURES
+            if isinstance(kin_summary.get(k), (int, float))}
+
+
+def kinematics_checks(kin_summary: dict) -> list:
+    out = []
+    for field, (name, tol, unit) in KINEMATICS_TOLERANCES.items():
+        value = kin_summary.get(field)
+        passed = None if value is None else bool(value <= tol)
+        out.append(Check(name, f"kinematics: {field}", value, tol, unit, "<=", passed,
+                         "" if value is not None else str(kin_summary.get("drake_check", ""))))
+    mu = kin_summary.get("min_transmission_angle_deg")
+    out.append(Check("smallest transmission angle (issue #2: >= 30 deg)",
+                     "kinematics: min_transmission_angle_deg", mu, 30.0, "deg", ">=",
+                     None if mu is None else bool(mu >= 30.0),
+                     f"dyad {kin_summary.get('min_transmission_dyad', '?')}"))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Assembling the report
+def resolved_configuration(config: ReportConfig, geometry, limits: Limits,
+                           stage_summaries: dict) -> tuple[dict, dict]:
+    """(hashed, files): the resolved configuration that determines the results,
+    and the file paths it was read from (not hashed: they differ between clones)."""
+    geometry_file = Path(config.geometry_file)
+    limits_file = Path(config.limits_file)
+    settings = dataclasses.asdict(config)
+    for key in ("geometry_file", "limits_file"):
+        settings.pop(key)
+    hashed = {
+        "report": settings,
+        "geometry": dataclasses.asdict(geometry),
+        "limits": dataclasses.asdict(limits),
+        "stages": {name: _stage_configuration(s) for name, s in stage_summaries.items()
+                   if s is not None},
+    }
+    files = {"geometry_file": str(geometry_file.resolve()),
+             "limits_file": str(limits_file.resolve())}
+    return hashed, files
+
+
+#: Summary entries of a stage that are configuration, not results.
+_CONFIG_KEYS = ("config", "configuration", "scenario", "patient", "patient_model",
+                "anthropometry", "crank_speed_rad_s", "startup_s", "cycles", "steps",
+                "duration_s", "time_step_s", "body_weight_support", "mu_static",
+                "mu_dynamic", "samples", "summary_samples", "drake_check_samples",
+                "geometry_sha256", "closure", "gear_ratio", "efficiency")
+
+
+def _stage_configuration(summary: dict) -> dict:
+    return {k: summary[k] for k in _CONFIG_KEYS if k in summary}
+
+
+def provenance(config_sha256: str, command: str) -> dict:
+    return {
+        "exodrake version": exodrake_version(),
+        "Drake version": _distribution_version("drake"),
+        "git commit": git_commit(),
+        "configuration hash (sha256)": config_sha256,
+        "command line": command,
+        "Python": sys.version.split()[0],
+    }
+
+
+def exodrake_version() -> str:
+    """The installed distribution's version, else pyproject.toml's, else 'unknown'."""
+    try:
+        return importlib.metadata.version("exodrake")
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    try:
+        import tomllib
+
+        with open(REPO_ROOT / "pyproject.toml", "rb") as f:
+            return tomllib.load(f)["project"]["version"] + " (source tree)"
+    except (OSError, KeyError, ValueError):
+        return "unknown"
+
+
+def _distribution_version(name: str) -> str:
+    try:
+        return importlib.metadata.version(name)
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def git_commit() -> str:
+    """``git rev-parse HEAD`` of the source tree (with "+ local changes" when the
+    tracked files differ from it), or "unknown" outside a git checkout."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, text=True,
+                              capture_output=True, timeout=10)
+        if head.returncode != 0:
+            return "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=REPO_ROOT, text=True, capture_output=True, timeout=10)
+        mark = " + local changes" if dirty.returncode == 0 and dirty.stdout.strip() else ""
+        return head.stdout.strip() + mark
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _svg_plots(folder: Path | None, captions: dict | None = None) -> list:
+    if folder is None or not folder.is_dir():
+        return []
+    captions = captions or {}
+    return [Plot(captions.get(p.name, f"{folder.name}/{p.name}"), p.read_text())
+            for p in sorted(folder.glob("*.svg"))]
+
+
+def limit_table(checks) -> Table:
+    rows, classes = [], []
+    for c in checks:
+        rows.append([c.quantity, c.figure, c.value, c.limit, c.unit, c.margin,
+                     None if c.margin_fraction is None else 100.0 * c.margin_fraction,
+                     "pass" if c.passed else "FAIL"])
+        classes.append("pass" if c.passed else "fail")
+    return Table("Every limited figure against its limit (margin = limit - value)",
+                 ["quantity", "figure", "value", "limit", "unit", "margin",
+                  "margin [% of limit]", "result"], rows, classes)
+
+
+def headline_table(figures: dict, checks) -> Table:
+    """Peak shaft torque and power, hip and knee force per leg, contact pressure:
+    fixed frame and walking side by side, with the smaller margin of the two."""
+    by_figure = {c.figure: c for c in checks}
+    items = [("peak shaft torque", "peak_crank_torque_Nm", "N m"),
+             ("peak shaft power", "peak_crank_power_W", "W")]
+    items += [(f"peak {j.replace('_', ' ')} force", f"peak_force_N.{j}", "N")
+              for j in HIP_KNEE]
+    rows, classes = [], []
+    for label, key, unit in items:
+        fixed, walking = figures.get(f"fixed.{key}"), figures.get(f"walk.{key}")
+        related = [by_figure[f] for f in (f"fixed.{key}", f"walk.{key}") if f in by_figure]
+        rows.append([label, fixed, walking, unit] + _margin_cells(related))
+        classes.append(_row_class(related))
+    pressure = [by_figure[f] for f in ("walk.peak_contact_pressure_Pa",) if f in by_figure]
+    rows.append(["peak contact pressure", None, figures.get("walk.peak_contact_pressure_Pa"),
+                 "Pa"] + _margin_cells(pressure))
+    classes.append(_row_class(pressure))
+    return Table("Peak loads (magnitudes)",
+                 ["quantity", "frame fixed", "walking", "unit", "limit", "smallest margin",
+                  "result"], rows, classes)
+
+
+def _margin_cells(related) -> list:
+    if not related:
+        return [None, None, "no limit checked"]
+    worst = min(related, key=lambda c: -math.inf if c.margin is None else c.margin)
+    return [worst.limit, worst.margin,
+            "pass" if all(c.passed for c in related) else "FAIL"]
+
+
+def _row_class(related) -> str:
+    if not related:
+        return "na"
+    return "pass" if all(c.passed for c in related) else "fail"
+
+
+def paper_figures(figures: dict, walk_ran: bool) -> list:
+    """The paper's figures beside ours (module constants for the criteria)."""
+    out = []
+    h, l = figures.get("kinematics.step_height_m"), figures.get("kinematics.step_length_m")
+    out.append(PaperFigure(
+        "step height, frame fixed", "50 mm", _mm(h),
+        None if h is None else abs(h - PAPER["step_height_m"]) <= FIXED_STEP_HEIGHT_TOL_M,
+        "within 2 mm (issue #2)", "kinematics: step_height_m"))
+    out.append(PaperFigure(
+        "step length, frame fixed (one foot)", "150 mm", _mm(l),
+        None if l is None else abs(l - PAPER["step_length_m"]) <= FIXED_STEP_LENGTH_TOL_M,
+        "within 5 mm (issue #2)", "kinematics: step_length_m"))
+    wh = figures.get("walk.step_height_m")
+    out.append(PaperFigure(
+        "step height, walking", "50 mm", _mm(wh) if walk_ran else "walking not run",
+        _within(wh, PAPER["step_height_m"]), "within 10 % (issue #4)",
+        "walk: step_height_m"))
+    steps, dist = figures.get("walk.steps"), figures.get("walk.distance_m")
+    out.append(PaperFigure(
+        "steps and distance, walking", "5 steps, 1500 mm",
+        (f"{fmt(steps)} steps, {_mm(dist)}" if walk_ran else "walking not run"),
+        None if dist is None or steps is None else bool(
+            _within(dist / steps * PAPER["walk_steps"], PAPER["walk_distance_m"])),
+        "distance per 5 steps within 10 % (issue #4)", "walk: steps, distance_m"))
+    for scenario, label in (("walk", "walking"), ("fixed", "frame fixed")):
+        agree, text = _vertical_dominates(figures, scenario)
+        if scenario == "walk" and not walk_ran:
+            text = "walking not run"
+        out.append(PaperFigure(
+            f"hip and knee forces largest along the vertical, {label}",
+            "vertical (Figs. 9-10, walking)", text, agree,
+            "peak |Fz| > peak |Fx| at both hips and knees",
+            f"{'walk.csv' if scenario == 'walk' else 'dynamics.csv'}: <joint>_Fx_N, _Fz_N"))
+    return out
+
+
+def _mm(v) -> str:
+    return "not computed" if v is None else f"{v * 1e3:.1f} mm"
+
+
+def _within(value, target) -> bool | None:
+    return None if value is None else bool(abs(value - target) <= WALK_REL_TOL * target)
+
+
+def _vertical_dominates(figures: dict, scenario: str):
+    ratios = {}
+    for joint in HIP_KNEE:
+        fx = figures.get(f"{scenario}.peak_Fx_N.{joint}")
+        fz = figures.get(f"{scenario}.peak_Fz_N.{joint}")
+        if fx is None or fz is None:
+            return None, "not computed"
+        ratios[joint] = fz / fx if fx > 0 else math.inf
+    text = ", ".join(f"{j}: |Fz|/|Fx| = {r:.2f}" for j, r in ratios.items())
+    return all(r > 1.0 for r in ratios.values()), text
+
+
+def build_report(*, config: ReportConfig, geometry, limits: Limits, kin_summary: dict,
+                 kin_dir: Path, dyn: StageResult, walk: StageResult, warnings: list,
+                 out_dir: Path) -> tuple[dict, ReportData]:
+    """The summary (for summary.json) and the page content, from the stage outputs."""
+    # Figures.
+    figures = kinematics_figures(kin_summary)
+    where = {}
+    dyn_table = walk_table = None
+    if dyn.folder is not None and (dyn.folder / "dynamics.csv").is_file():
+        dyn_table = pd.read_csv(dyn.folder / "dynamics.csv")
+        f, w = peaks_from_table(dyn_table, "fixed")
+        figures.update(f)
+        where.update(w)
+    if walk.folder is not None and (walk.folder / "walk.csv").is_file():
+        walk_table = pd.read_csv(walk.folder / "walk.csv")
+        f, w = peaks_from_table(walk_table, "walk")
+        figures.update(f)
+        where.update(w)
+    if walk.summary is not None:
+        for key, value in _numbers(walk.summary, "walk").items():
+            figures.setdefault(key, value)
+
+    # Checks and limits.
+    checks = kinematics_checks(kin_summary)
+    limit_checks = check_limits(figures, limits)
+    passed = all(c.passed for c in limit_checks) if limit_checks else None
+    if passed is None:
+        verdict = "no limited figure was computed"
+    elif passed:
+        worst = min(limit_checks, key=lambda c: c.margin_fraction)
+        verdict = (f"PASS: every load within its limit (smallest margin "
+                   f"{worst.margin_fraction * 100:.0f} % of the limit, {worst.quantity})")
+    else:
+        failed = [c for c in limit_checks if not c.passed]
+        verdict = (f"FAIL: {len(failed)} figure(s) exceed their limits: "
+                   + "; ".join(f"{c.quantity} {fmt(c.value)} > {fmt(c.limit)} {c.unit}"
+                               for c in failed[:4]) + (" ..." if len(failed) > 4 else ""))
+
+    # Configuration and provenance.
+    hashed, files = resolved_configuration(
+        config, geometry, limits, {"kinematics": kin_summary, "dynamics": dyn.summary,
+                                   "walk": walk.summary})
+    config_sha = html_report.config_hash(hashed)
+    command = command_line(config, out_dir)
+    prov = provenance(config_sha, command)
+    paper = paper_figures(figures, walk.summary is not None)
+
+    summary = {
+        "patient_id": config.patient_id,
+        "patient_mass_kg": config.patient.patient_mass_kg,
+        "figures": figures,
+        "figure_where": where,
+        "limits": {"file": files["limits_file"], "basis": limits.basis,
+                   "passed": passed,
+                   "checks": [dataclasses.asdict(c) for c in limit_checks]},
+        "checks": [dataclasses.asdict(c) for c in checks],
+        "paper": [dataclasses.asdict(p) for p in paper],
+        "stages": {"kinematics": "done", "dynamics": dyn.status, "walk": walk.status},
+        "warnings": warnings,
+        "config": hashed,
+        "config_files": files,
+        "config_sha256": config_sha,
+        "provenance": prov,
+    }
+
+    # Sections.
+    sections = [
+        Section("Kinematics (frame fixed)", "kinematics", "done",
+                "The foot path and the hip and knee angles over one crank revolution "
+                "(the paper's Figs. 2 and 6).",
+                [Table("Gait figures", ["figure", "value"],
+                       [[k.split(".", 1)[1], v] for k, v in figures.items()
+                        if k.startswith("kinematics.")])],
+                _svg_plots(kin_dir, {"foot_path.svg": "Foot path, frame fixed (Fig. 2)",
+                                     "joint_angles.svg": "Hip and knee angles (Fig. 6)"})),
+        dynamics_section(dyn, figures),
+        joint_load_section(figures, where, dyn, walk),
+        walk_section(walk, figures, config),
+    ]
+    title = f"exodrake report: patient {config.patient_id}" if config.patient_id else \
+        f"exodrake report: {config.patient.patient_mass_kg:g} kg patient"
+    data = ReportData(
+        title=title,
+        subtitle=(f"patient mass {config.patient.patient_mass_kg:g} kg, height "
+                  f"{config.patient.patient_height_m:g} m, anthropometry "
+                  f"{config.patient.anthropometry}; walking "
+                  f"{'included' if config.walk else 'not run (--no-walk)'}"),
+        headline=headline_table(figures, limit_checks),
+        verdict=verdict, verdict_passed=passed,
+        limit_checks=limit_table(limit_checks) if limit_checks else None,
+        limits_basis=f"{limits.basis} (file {files['limits_file']})",
+        warnings=list(warnings) + [f"{name}: {status}" for name, status in
+                                   (("dynamics", dyn.status), ("walking", walk.status))
+                                   if status.startswith("unavailable")],
+        config_text=json.dumps({**hashed, "files": files}, indent=2, sort_keys=True),
+        sections=sections, checks=checks, paper=paper, provenance=prov, files=[])
+    return summary, data
+
+
+def dynamics_section(dyn: StageResult, figures: dict) -> Section:
+    section = Section("Dynamics (frame fixed)", "dynamics", dyn.status,
+                      "Shaft torque and power for the prescribed crank motion, and the "
+                      "motor sizing.")
+    if dyn.summary is None:
+        return section
+    rows = [[k.split(".", 1)[1], v] for k, v in figures.items()
+            if k.startswith("fixed.peak_crank")]
+    section.tables.append(Table("Shaft", ["figure", "value"], rows))
+    section.plots = _svg_plots(dyn.folder)
+    return section
+
+
+def joint_load_section(figures: dict, where: dict, dyn: StageResult,
+                       walk: StageResult) -> Section:
+    section = Section("Joint loads", "joint-loads", "",
+                      "Peak pin force of every joint: resultant and world components "
+                      "(x forward, z up), force on the distal link from the proximal one.")
+    for scenario, label in (("fixed", "frame fixed"), ("walk", "walking")):
+        joints = joint_names(figures, scenario)
+        if not joints:
+            continue
+        rows = []
+        for j in joints:
+            key = f"{scenario}.peak_force_N.{j}"
+            at = where.get(key, {})
+            rows.append([j, figures[key], figures.get(f"{scenario}.peak_Fx_N.{j}"),
+                         figures.get(f"{scenario}.peak_Fz_N.{j}"), at.get("time_s"),
+                         None if "crank_angle_rad" not in at else
+                         math.degrees(at["crank_angle_rad"])])
+        section.tables.append(Table(
+            f"Peak joint forces, {label}",
+            ["joint", "peak |F| [N]", "peak |Fx| [N]", "peak |Fz| [N]", "at time [s]",
+             "at crank angle [deg]"], rows))
+    if not section.tables:
+        section.status = "no joint forces were computed"
+    return section
+
+
+def walk_section(walk: StageResult, figures: dict, config: ReportConfig) -> Section:
+    section = Section("Walking on the floor", "walking", walk.status,
+                      "The frame free to translate, soles in hydroelastic contact with "
+                      "friction, the shaft held at speed (the paper's second hypothesis).")
+    if walk.summary is None:
+        return section
+    rows = [[k.split(".", 1)[1], v] for k, v in figures.items() if k.startswith("walk.")
+            and ".peak_F" not in k and ".peak_force_N." not in k]
+    section.tables.append(Table("Walking figures", ["figure", "value"], rows))
+    section.plots = _svg_plots(walk.folder)
+    section.links = [("animation.html", "the walk, animated (opens offline)")]
+    return section

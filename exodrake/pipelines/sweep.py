@@ -1,0 +1,255 @@
+"""``exodrake sweep``: a full report per patient mass, and an index page of peak
+loads and shaft torque against patient mass.
+
+    exodrake sweep --patient-masses START:STOP:STEP [--walk] [--patient-height M]
+                   [--steps N] [--limits FILE] [--geometry FILE] --out DIR
+
+``--patient-masses 40:140:10`` is 40, 50, ..., 140 kg (STOP included when the steps
+reach it); a single number is one mass.  Every mass gets a complete
+``exodrake report`` in ``DIR/<mass>kg/`` (walking only with ``--walk``: it is the
+slow part).  ``DIR/index.html`` tabulates and plots, against patient mass, the
+peak shaft torque and power and the peak hip and knee force of each leg, and
+each report's pass or fail against the limits; ``DIR/sweep.csv`` holds the same
+table and ``DIR/summary.json`` lists the reports (``exodrake check`` accepts the
+sweep folder).  The folder is written atomically; progress goes to stderr.
+
+The index table is read from the per-mass reports (the full solves).  Mass
+linearity (issue #3: torque and every force affine in patient mass, frame fixed)
+is checked on it: the fixed-frame figures at every mass are compared with the
+straight line through the lightest and heaviest patients' solves; a peak of
+magnitudes is affine only while the peak stays at the same sample and sign, so
+the largest deviation is shown, not asserted.
+"""
+
+import argparse
+import dataclasses
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from exodrake import report as html_report
+from exodrake.anthropometry import PATIENT_MASS_RANGE_KG, PatientConfig
+from exodrake.cli import patient_height_m, ranged_int
+from exodrake.geometry import REFERENCE_GEOMETRY_FILE
+from exodrake.outputs import UsageError, atomic_output_dir, save_figure, write_csv, \
+    write_json
+from exodrake.pipelines import report as report_pipeline
+from exodrake.report import Plot, Table
+from exodrake.report_plots import sweep_figure
+
+MAX_MASSES = 200  # patient masses in one sweep [-]
+
+#: Index columns: (figure in the report summary, column title, unit).
+INDEX_COLUMNS = (
+    ("fixed.peak_crank_torque_Nm", "peak shaft torque, frame fixed", "N m"),
+    ("fixed.peak_crank_power_W", "peak shaft power, frame fixed", "W"),
+    ("fixed.peak_force_N.left_hip", "peak left hip force, frame fixed", "N"),
+    ("fixed.peak_force_N.right_hip", "peak right hip force, frame fixed", "N"),
+    ("fixed.peak_force_N.left_knee", "peak left knee force, frame fixed", "N"),
+    ("fixed.peak_force_N.right_knee", "peak right knee force, frame fixed", "N"),
+    ("walk.peak_crank_torque_Nm", "peak shaft torque, walking", "N m"),
+    ("walk.peak_force_N.left_hip", "peak left hip force, walking", "N"),
+    ("walk.peak_force_N.right_hip", "peak right hip force, walking", "N"),
+    ("walk.peak_force_N.left_knee", "peak left knee force, walking", "N"),
+    ("walk.peak_force_N.right_knee", "peak right knee force, walking", "N"),
+    ("walk.peak_contact_pressure_Pa", "peak contact pressure, walking", "Pa"),
+)
+
+
+def patient_masses(text: str) -> list[float]:
+    """Parse ``START:STOP:STEP`` (or one number) into patient masses [kg].
+
+    Strict: three finite numbers, STEP > 0, START <= STOP, every mass in the
+    accepted patient range, at most :data:`MAX_MASSES` masses; otherwise an
+    :class:`argparse.ArgumentTypeError` naming ``--patient-masses``."""
+    lo, hi = PATIENT_MASS_RANGE_KG
+    allowed = (f"allowed is START:STOP:STEP in kg (e.g. 40:140:10) or one mass, "
+               f"masses in [{lo:g}, {hi:g}] kg, STEP > 0, START <= STOP, at most "
+               f"{MAX_MASSES} masses")
+
+    def bad(why: str):
+        return argparse.ArgumentTypeError(f"--patient-masses = {text!r}: {why}; {allowed}")
+
+    parts = text.split(":")
+    if len(parts) not in (1, 3):
+        raise bad("expected 1 or 3 numbers separated by ':'")
+    try:
+        numbers = [float(p) for p in parts]
+    except ValueError:
+        raise bad("not a number") from None
+    if not all(math.isfinite(v) for v in numbers):
+        raise bad("not finite")
+    if len(numbers) == 1:
+        masses = numbers
+    else:
+        start, stop, step = numbers
+        if step <= 0:
+            raise bad("STEP must be > 0")
+        if start > stop:
+            raise bad("START must be <= STOP")
+        count = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if count > MAX_MASSES:
+            raise bad(f"{count} masses")
+        # Rounded so that 40 + k * 0.1 prints as written.
+        masses = [round(start + k * step, 9) for k in range(count)]
+    for m in masses:
+        if not lo <= m <= hi:
+            raise bad(f"mass {m:g} kg out of range")
+    return masses
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--patient-masses", required=True, type=patient_masses,
+                        metavar="START:STOP:STEP",
+                        help="patient masses [kg], e.g. 40:140:10 (STOP included), or one")
+    parser.add_argument("--walk", action="store_true", default=False,
+                        help="include walking in every report (slow; default: frame fixed)")
+    parser.add_argument("--patient-height", type=patient_height_m, default=1.75, metavar="M",
+                        help="patient standing height [m], 1.2-2.1 (default 1.75)")
+    parser.add_argument("--steps", type=ranged_int("--steps", *report_pipeline.STEPS_RANGE),
+                        default=report_pipeline.WALK_STEPS, metavar="N",
+                        help="walking: crank revolutions (default 5)")
+    parser.add_argument("--limits", type=Path, default=report_pipeline.DEFAULT_LIMITS_FILE,
+                        metavar="FILE", help="safety limits YAML (default analyses/limits.yaml)")
+    parser.add_argument("--geometry", type=Path, default=REFERENCE_GEOMETRY_FILE,
+                        metavar="FILE", help="leg geometry YAML "
+                                             "(default analyses/reference_geometry.yaml)")
+    parser.add_argument("--out", required=True, type=Path, metavar="DIR",
+                        help="folder to write; replaced only once everything is written")
+
+
+def run_from_args(args) -> int:
+    summary = run(masses=args.patient_masses, walk=args.walk,
+                  patient_height_m=args.patient_height, walk_steps=args.steps,
+                  limits_file=args.limits, geometry_file=args.geometry, out_dir=args.out)
+    failed = [r for r, ok in zip(summary["reports"], summary["limits_passed"]) if ok is False]
+    if failed:
+        print(f"exodrake sweep: limits exceeded in {', '.join(failed)} "
+              "(see index.html; exodrake check exits 1)", file=sys.stderr)
+    print(f"exodrake sweep: wrote {Path(args.out).resolve() / 'index.html'}")
+    return 0
+
+
+def mass_folder(mass_kg: float) -> str:
+    return f"{mass_kg:g}kg"
+
+
+def run(*, masses, walk: bool, out_dir, patient_height_m: float = 1.75,
+        walk_steps: int = report_pipeline.WALK_STEPS,
+        limits_file=report_pipeline.DEFAULT_LIMITS_FILE,
+        geometry_file=REFERENCE_GEOMETRY_FILE, progress_stream=None) -> dict:
+    """A report per mass into ``out_dir/<mass>kg``, then the index (module doc)."""
+    stream = progress_stream or sys.stderr
+    if not masses:
+        raise UsageError("--patient-masses: no mass given")
+    configs = [report_pipeline.ReportConfig(
+        patient=PatientConfig(patient_mass_kg=float(m), patient_height_m=patient_height_m),
+        walk=walk, walk_steps=walk_steps, geometry_file=str(geometry_file),
+        limits_file=str(limits_file)) for m in masses]
+    # Every input is checked by the first report before anything is renamed into place.
+    summaries = []
+    with atomic_output_dir(out_dir) as tmp:
+        for k, config in enumerate(configs, start=1):
+            m = config.patient.patient_mass_kg
+            print(f"exodrake sweep: mass {k}/{len(configs)}: {m:g} kg", file=stream,
+                  flush=True)
+            summaries.append(report_pipeline.run(
+                config=config, out_dir=tmp / mass_folder(m), progress_stream=stream))
+
+        print(f"exodrake sweep: index of {len(configs)} reports", file=stream, flush=True)
+        table = sweep_table(masses, summaries)
+        linearity = mass_linearity(table)
+        write_csv(tmp / "sweep.csv", table)
+        plots = []
+        for name, fig in sweep_plots(table).items():
+            save_figure(fig, tmp / name)
+            plots.append(Plot(name, (tmp / name).read_text()))
+        reports = [mass_folder(m) for m in masses]
+        summary = {
+            "patient_masses_kg": [float(m) for m in masses],
+            "reports": reports,
+            "limits_passed": [s["limits"]["passed"] for s in summaries],
+            "walk": walk,
+            "mass_linearity_max_rel_deviation": linearity,
+            "table": {col: table[col].tolist() for col in table.columns},
+        }
+        write_json(tmp / "summary.json", summary)
+        (tmp / "index.html").write_text(index_page(table, plots, reports, summaries,
+                                                   linearity, walk), encoding="utf-8")
+    return summary
+
+
+def sweep_table(masses, summaries) -> pd.DataFrame:
+    """One row per mass: the index figures (NaN where a report lacks one)."""
+    columns = {"patient_mass_kg": [float(m) for m in masses]}
+    for figure, _, _ in INDEX_COLUMNS:
+        values = [s["figures"].get(figure) for s in summaries]
+        if any(v is not None for v in values):
+            columns[figure] = [math.nan if v is None else float(v) for v in values]
+    columns["limits_passed"] = [s["limits"]["passed"] for s in summaries]
+    return pd.DataFrame(columns)
+
+
+def mass_linearity(table: pd.DataFrame) -> dict:
+    """Largest deviation of each fixed-frame index figure from the line through
+    the lightest and heaviest masses, relative to the figure's largest value [-]."""
+    m = table["patient_mass_kg"].to_numpy()
+    out = {}
+    if m.size < 3:
+        return out
+    for column in table.columns:
+        if not column.startswith("fixed."):
+            continue
+        y = table[column].to_numpy(float)
+        line = y[0] + (y[-1] - y[0]) * (m - m[0]) / (m[-1] - m[0])
+        scale = float(np.nanmax(np.abs(y)))
+        out[column] = float(np.nanmax(np.abs(y - line)) / scale) if scale > 0 else 0.0
+    return out
+
+
+def sweep_plots(table: pd.DataFrame) -> dict:
+    """File name -> figure: torque, and hip and knee forces, against mass."""
+    out = {}
+    torque = [c for c in ("fixed.peak_crank_torque_Nm", "walk.peak_crank_torque_Nm")
+              if c in table]
+    if torque:
+        out["sweep_torque.svg"] = sweep_figure(table, torque, "peak shaft torque [N m]",
+                                               "Peak shaft torque against patient mass")
+    forces = [c for c in table.columns if ".peak_force_N." in c]
+    if forces:
+        out["sweep_forces.svg"] = sweep_figure(table, forces, "peak joint force [N]",
+                                               "Peak hip and knee forces against patient mass")
+    return out
+
+
+def index_page(table, plots, reports, summaries, linearity, walk) -> str:
+    titles = {f: (t, u) for f, t, u in INDEX_COLUMNS}
+    header = ["patient mass [kg]"] + [f"{titles[c][0]} [{titles[c][1]}]" for c in
+                                      table.columns if c in titles] + ["limits"]
+    rows, classes = [], []
+    for i, row in table.iterrows():
+        passed = row["limits_passed"]
+        rows.append([row["patient_mass_kg"]] + [None if not math.isfinite(row[c]) else
+                                                float(row[c]) for c in table.columns
+                                                if c in titles]
+                    + ["no limit" if passed is None else ("pass" if passed else "FAIL")])
+        classes.append("na" if passed is None else ("pass" if passed else "fail"))
+    notes = []
+    if linearity:
+        worst = max(linearity, key=linearity.get)
+        notes.append(
+            "Mass linearity, frame fixed: the largest deviation of a peak from the straight "
+            f"line through the lightest and heaviest patients is {linearity[worst]:.2e} of "
+            f"its largest value ({worst}); a peak of magnitudes stays affine in mass while "
+            "its sample and sign do not change.")
+    links = [(f"{r}/index.html", f"report for {s['patient_mass_kg']:g} kg")
+             for r, s in zip(reports, summaries)]
+    links += [("sweep.csv", "this table"), ("summary.json", "the sweep's summary")]
+    return html_report.render_sweep_index(
+        "exodrake sweep: peak loads against patient mass",
+        f"{len(reports)} patient masses, {'with' if walk else 'without'} walking; every "
+        "row is a full report",
+        Table("", header, rows, classes), plots, links, notes)
