@@ -56,7 +56,8 @@ from exodrake.metrics import gait_metrics  # noqa: E402
 N_SAMPLES = 90
 PHI = crank_samples(N_SAMPLES)
 THIGH_M, SHANK_M = 0.425, 0.435  # leg of the target adult (1.75 m) [m]
-MIN_MU_DEG = 36.0  # transmission angle asked of every dyad [deg]
+MIN_MU_DEG = 36.0
+KNEE_FIT_DEGREE = 3  # polynomial degree of knee = f(psi) asked of stage 1  # transmission angle asked of every dyad [deg]
 BOX = (-0.32, 0.32), (-0.45, 0.30)  # where upper joint points may sit, x and z [m]
 
 
@@ -119,6 +120,13 @@ def geometry_from_reference(E, F, ab, C, D, G, H, I, J, K, L, M) -> LegGeometry:
         profile=LinkProfile())
 
 
+def _failure_penalty(crank_angle_rad):
+    """Residual of a design that does not close at some crank angle: larger than
+    any assembled design scores (so a search never prefers a broken linkage), and
+    graded, so it climbs towards designs that close over more of the cycle."""
+    return 300.0 * (2.0 - crank_angle_rad / (2.0 * math.pi))
+
+
 def _wrap_deg(a_rad):
     return np.degrees(np.angle(np.exp(1j * a_rad)))
 
@@ -151,16 +159,36 @@ def _solve_hip(y):
     o2 = solve_dyad(F_, zero, zero, fg, Dp, VD, zero, dg, _side(F, D, G), "DGF", PHI)
     Lp, _, _ = _body_point(F_, zero, zero, o2[0], o2[2], o2[4], Ll)
     d = Lp - F_
-    return np.arctan2(d[:, 0], -d[:, 1]), hip_t, (o[9], o2[9])
+    psi = np.unwrap(o2[1] - o2[0])  # link 4 relative to the thigh, phi4 - phi5 [rad]
+    return np.arctan2(d[:, 0], -d[:, 1]), hip_t, (o[9], o2[9]), psi
+
+
+def knee_as_function_of_psi(psi, knee_t, degree=KNEE_FIT_DEGREE):
+    """Least-squares polynomial fit of the knee target as a function of psi.
+
+    Link 4 is pinned to the thigh at G, so the whole knee sub-chain (G-H-I-F and
+    F-J-K-L) is fixed relative to the thigh by the single angle psi = phi4 - phi5:
+    whatever stage 2 builds, knee = f(psi).  The hip sub-chain must therefore make
+    psi(phi1) such that the target knee profile is (nearly) a smooth function of
+    psi; the fit's error measures that."""
+    x = (psi - psi.mean()) / max(np.ptp(psi), 1e-9)
+    V = np.vander(x, degree + 1)
+    coef, *_ = np.linalg.lstsq(V, knee_t, rcond=None)
+    return V @ coef, np.ptp(psi)
 
 
 def stage1_residuals(y):
     try:
-        hip, hip_t, mus = _solve_hip(y)
+        hip, hip_t, mus, psi = _solve_hip(y)
     except AssemblyError as e:
-        return np.full(PHI.size + 2, 20.0 * (2.0 - e.crank_angle_rad / (2 * math.pi)))
+        return np.full(2 * PHI.size + 3, _failure_penalty(e.crank_angle_rad))
+    _, knee_t = target_angles(PHI + y[11])
+    fit, psi_range = knee_as_function_of_psi(psi, knee_t)
     return np.concatenate([_wrap_deg(hip - hip_t) / 0.5,
-                           [max(0.0, MIN_MU_DEG - np.min(m)) for m in mus]])
+                           np.degrees(fit - knee_t) / 1.0,
+                           [max(0.0, MIN_MU_DEG - np.min(m)) for m in mus],
+                           # psi must swing enough for a four-bar to amplify it sanely
+                           [max(0.0, math.radians(15.0) - psi_range) * 100.0]])
 
 
 # ---------------------------------------------------------------------------
@@ -180,13 +208,12 @@ def stage2_residuals(w, y):
     try:
         g = geometry_from_reference(**_full_reference(y, w))
         kin = solve_leg(g, PHI)
-    except (AssemblyError, ZeroDivisionError, FloatingPointError) as e:
-        frac = getattr(e, "crank_angle_rad", 0.0) / (2 * math.pi)
-        return np.full(PHI.size + 2, 20.0 * (2.0 - frac))
+    except AssemblyError as e:
+        return np.full(PHI.size + 2, _failure_penalty(e.crank_angle_rad))
     _, knee_t = target_angles(PHI + y[11])
     mus = [kin.transmission_angle_deg[k] for k in ("FIH", "JKL")]
     return np.concatenate([(kin.knee_angle_deg - np.degrees(knee_t)) / 1.0,
-                           [max(0.0, MIN_MU_DEG - np.min(m)) * 3 for m in mus]])
+                           [max(0.0, MIN_MU_DEG - np.min(m)) for m in mus]])
 
 
 # ---------------------------------------------------------------------------
@@ -197,8 +224,7 @@ def metric_residuals(geometry: LegGeometry) -> np.ndarray:
     try:
         kin = solve_leg(geometry, PHI)
     except AssemblyError as e:
-        return np.full(12, 20.0 * (4 - DYAD_NAMES.index(e.dyad)
-                                   + 1.0 - e.crank_angle_rad / (2 * math.pi)))
+        return np.full(12, _failure_penalty(e.crank_angle_rad) * (4 - DYAD_NAMES.index(e.dyad)))
     m = gait_metrics(kin)
     hinge = lambda v: max(0.0, v)  # noqa: E731
     thigh = np.linalg.norm(kin.p_AoP_W["L"][0] - kin.p_AoP_W["F"][0])
@@ -226,16 +252,18 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     s1 = differential_evolution(lambda y: float(np.sum(stage1_residuals(y) ** 2)),
-                                STAGE1_BOUNDS, seed=args.seed, maxiter=300, popsize=20,
+                                STAGE1_BOUNDS, seed=args.seed, maxiter=400, popsize=20,
                                 tol=1e-8, polish=False)
     lo, hi = np.array(STAGE1_BOUNDS).T
     y = least_squares(stage1_residuals, s1.x, bounds=(lo, hi)).x
     r1 = stage1_residuals(y)
-    print(f"stage 1 (hip): rms hip error {np.sqrt(np.mean((r1[:-2] * 0.5) ** 2)):.3f} deg, "
-          f"transmission shortfall {r1[-2:]}", flush=True)
+    n = PHI.size
+    print(f"stage 1 (hip): rms hip error {np.sqrt(np.mean((r1[:n] * 0.5) ** 2)):.3f} deg, "
+          f"knee-as-f(psi) error {np.sqrt(np.mean(r1[n:2 * n] ** 2)):.3f} deg, "
+          f"penalties {np.round(r1[2 * n:], 3)}", flush=True)
 
     s2 = differential_evolution(lambda w: float(np.sum(stage2_residuals(w, y) ** 2)),
-                                STAGE2_BOUNDS, seed=args.seed, maxiter=300, popsize=25,
+                                STAGE2_BOUNDS, seed=args.seed, maxiter=400, popsize=25,
                                 tol=1e-8, polish=False)
     lo, hi = np.array(STAGE2_BOUNDS).T
     w = least_squares(stage2_residuals, s2.x, bounds=(lo, hi), args=(y,)).x

@@ -83,10 +83,14 @@ SOLE_HYDROELASTIC_MODULUS_PA = 5.0e6
 SOLE_HUNT_CROSSLEY_DISSIPATION_S_M = 3.0
 SOLE_MU_STATIC = 0.9
 SOLE_MU_DYNAMIC = 0.8
-#: Bushing closures: translational stiffness and damping (stiff enough for a gap
-#: below 1e-4 m under the loads here; rotation about the hinge axis is free).
-BUSHING_STIFFNESS_N_M = 2.0e6
-BUSHING_DAMPING_N_S_M = 2.0e3
+#: Bushing closures: translational stiffness and damping; rotation about the hinge
+#: axis is free.  A bushing is an explicit force element in discrete mode, so the
+#: time step must stay below ~2 / sqrt(k / m) of the lightest link it joins (the
+#: 30 g rocker): measured, k = 1e5 N/m with d = 20 N s/m runs at dt = 2.5e-4 s and
+#: goes NaN at 5e-4 s; 2e6 N/m went NaN at 1e-3 s.  Loop gap ~ load / k, reported.
+BUSHING_STIFFNESS_N_M = 1.0e5
+BUSHING_DAMPING_N_S_M = 20.0
+BUSHING_MAX_TIME_STEP_S = 2.5e-4  # largest discrete step measured stable [s]
 
 
 def _pose_text(xyz, pitch=0.0, roll=0.0):
