@@ -38,6 +38,10 @@ def atomic_output_dir(out_dir: str | Path, *, replace: bool = True):
         raise UsageError(f"--out '{out_dir}' exists; choose a new folder")
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=out_dir.parent))
+    # mkdtemp makes the folder private (0700); the result is an ordinary folder.
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)
     try:
         yield tmp
     except BaseException:
