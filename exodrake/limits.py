@@ -105,11 +105,37 @@ def load_limits(path: str | Path) -> Limits:
     path = Path(path)
     if not path.is_file():
         raise UsageError(f"--limits '{path}' does not exist or is not a file")
+    _check_numbers(path)
     try:
         limits = yaml_load_typed(schema=Limits, filename=str(path))
     except (RuntimeError, ValueError, TypeError, AssertionError) as e:
         raise UsageError(f"--limits '{path}': {e}") from None
     return validate_limits(limits, source=f"--limits '{path}'")
+
+
+def _check_numbers(path: Path) -> None:
+    """Name the field whose value is not a number (Drake's loader does not)."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise UsageError(f"--limits '{path}': not valid YAML ({e})") from None
+    if not isinstance(data, dict):
+        raise UsageError(f"--limits '{path}': expected a mapping of limits")
+    values = {k: v for k, v in data.items() if k != "basis" and k != "joint_peak_force_N"}
+    forces = data.get("joint_peak_force_N", {})
+    if isinstance(forces, dict):
+        values.update({f"joint_peak_force_N.{k}": v for k, v in forces.items()})
+    for name, value in values.items():
+        if isinstance(value, str):  # YAML 1.1 reads 1.0e6 (no sign) as text
+            try:
+                value = float(value)
+            except ValueError:
+                pass
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise UsageError(f"--limits '{path}': {name} = {value!r}: allowed is a number "
+                             "> 0 in SI units")
 
 
 def limits_table(limits: Limits) -> dict[str, tuple[float, str, str]]:

@@ -1,0 +1,176 @@
+"""Safety limits (exodrake.limits) and ``exodrake check``.
+
+The limits file: the example loads, unknown keys, missing joints and NaN or
+non-positive values are errors naming the field.  ``check_limits``: margins and
+verdicts.  ``exodrake check``: status 0 / 1 / 2 with messages naming the joint,
+the value, the limit and the margin.  The command is exercised on report folders
+whose summary.json holds hand-written figures (check reads nothing else), and, in
+tests/test_report.py, on a real report.
+"""
+
+import json
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+from exodrake.cli import main
+from exodrake.limits import (
+    LEG_JOINT_NAMES, MACHINE_JOINT_NAMES, Limits, check_limits, limits_table, load_limits)
+from exodrake.outputs import UsageError
+from exodrake.pipelines.report import DEFAULT_LIMITS_FILE
+
+
+def exit_status(argv) -> int:
+    try:
+        return main(argv)
+    except SystemExit as e:
+        return e.code
+
+
+def within_figures(limits: Limits, fraction: float = 0.5) -> dict:
+    """Every limited figure at ``fraction`` of its limit."""
+    return {name: fraction * limit for name, (limit, _, _) in limits_table(limits).items()}
+
+
+def write_report(folder: Path, figures: dict) -> Path:
+    folder.mkdir(parents=True)
+    (folder / "summary.json").write_text(json.dumps({"figures": figures}))
+    return folder
+
+
+@pytest.fixture
+def limits() -> Limits:
+    return load_limits(DEFAULT_LIMITS_FILE)
+
+
+def limits_text(**changes) -> str:
+    """The example limits file with top-level lines replaced or removed (None)."""
+    lines = DEFAULT_LIMITS_FILE.read_text().splitlines()
+    out = []
+    for line in lines:
+        key = line.split(":")[0]
+        if key in changes:
+            if changes[key] is not None:
+                out.append(f"{key}: {changes[key]}")
+            continue
+        out.append(line)
+    return "\n".join(out) + "\n"
+
+
+# ---------------------------------------------------------------------------
+# The limits file
+def test_example_limits_load_with_a_basis_and_every_joint(limits):
+    assert limits.basis.strip()
+    assert set(limits.joint_peak_force_N) == set(LEG_JOINT_NAMES) | set(MACHINE_JOINT_NAMES)
+    for value in (*limits.joint_peak_force_N.values(), limits.shaft_peak_torque_Nm,
+                  limits.motor_peak_power_W, limits.contact_peak_pressure_Pa):
+        assert math.isfinite(value) and value > 0
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"colour": "red"}, r"colour"),
+    ({"shaft_peak_torque_Nm": None}, r"shaft_peak_torque_Nm = nan"),
+    ({"motor_peak_power_W": "-5"}, r"motor_peak_power_W = -5.0"),
+    ({"contact_peak_pressure_Pa": "abc"}, r"contact_peak_pressure_Pa = .abc."),
+])
+def test_bad_limits_file_names_the_field(tmp_path, changes, message):
+    text = limits_text(**changes)
+    if "colour" in changes:
+        text += "colour: red\n"
+    path = tmp_path / "limits.yaml"
+    path.write_text(text)
+    with pytest.raises(UsageError, match=message):
+        load_limits(path)
+
+
+def test_unknown_and_missing_joints_are_errors(tmp_path):
+    text = DEFAULT_LIMITS_FILE.read_text()
+    path = tmp_path / "limits.yaml"
+    path.write_text(text.replace("  knee: 1370.0\n", "  knee: 1370.0\n  ankle: 900.0\n"))
+    with pytest.raises(UsageError, match=r"unknown joint 'ankle'"):
+        load_limits(path)
+    path.write_text(text.replace("  knee: 1370.0\n", ""))
+    with pytest.raises(UsageError, match=r"lacks joint 'knee'"):
+        load_limits(path)
+
+
+# ---------------------------------------------------------------------------
+# check_limits
+def test_margins_and_verdicts(limits):
+    figures = {"walk.peak_force_N.left_hip": 1000.0, "fixed.peak_crank_torque_Nm": 50.0,
+               "fixed.peak_force_N.right_knee": None, "kinematics.step_height_m": 0.05}
+    checks = {c.figure: c for c in check_limits(figures, limits)}
+    assert set(checks) == {"walk.peak_force_N.left_hip", "fixed.peak_crank_torque_Nm",
+                           "fixed.peak_force_N.right_knee"}
+    hip = checks["walk.peak_force_N.left_hip"]
+    assert hip.passed and hip.margin == pytest.approx(370.0)
+    assert hip.margin_fraction == pytest.approx(370.0 / 1370.0)
+    torque = checks["fixed.peak_crank_torque_Nm"]
+    assert not torque.passed and torque.margin == pytest.approx(-5.0)
+    # Present but not computed never passes.
+    assert not checks["fixed.peak_force_N.right_knee"].passed
+
+
+# ---------------------------------------------------------------------------
+# exodrake check
+def test_all_within_exits_0(tmp_path, limits, capsys):
+    a = write_report(tmp_path / "a", within_figures(limits))
+    b = write_report(tmp_path / "b", within_figures(limits, 0.9))
+    assert exit_status(["check", "--limits", str(DEFAULT_LIMITS_FILE), str(a), str(b)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("PASS") == 2 and "smallest margin" in out
+
+
+def test_exceeding_exits_1_naming_joint_value_limit_margin(tmp_path, limits, capsys):
+    figures = within_figures(limits)
+    figures["walk.peak_force_N.right_knee"] = 1500.0
+    ok = write_report(tmp_path / "ok", within_figures(limits))
+    bad = write_report(tmp_path / "bad", figures)
+    assert exit_status(["check", "--limits", str(DEFAULT_LIMITS_FILE), str(ok),
+                        str(bad)]) == 1
+    out = capsys.readouterr().out
+    line = next(l for l in out.splitlines() if l.startswith("EXCEEDS"))
+    assert str(bad) in line and "right_knee" in line
+    assert re.search(r"= 1500 N > limit 1370 N, margin -130 N \(-9\.5 % of the limit\)", line)
+    assert f"PASS {ok}" in out and f"FAIL {bad}" in out
+
+
+def test_a_sweep_folder_stands_for_its_reports(tmp_path, limits, capsys):
+    sweep = tmp_path / "sweep"
+    write_report(sweep / "40kg", within_figures(limits))
+    figures = within_figures(limits)
+    figures["fixed.peak_crank_power_W"] = 150.0
+    write_report(sweep / "50kg", figures)
+    (sweep / "summary.json").write_text(json.dumps({"reports": ["40kg", "50kg"]}))
+    assert exit_status(["check", "--limits", str(DEFAULT_LIMITS_FILE), str(sweep)]) == 1
+    out = capsys.readouterr().out
+    assert "EXCEEDS" in out and "50kg" in out and "shaft power" in out
+
+
+@pytest.mark.parametrize("case", ["missing_dir", "no_summary", "not_json", "no_figures",
+                                  "nothing_limited", "bad_limits", "missing_limits"])
+def test_bad_input_exits_2(tmp_path, limits, capsys, case):
+    limits_file = DEFAULT_LIMITS_FILE
+    report = tmp_path / "report"
+    if case == "missing_dir":
+        pass
+    elif case == "no_summary":
+        report.mkdir()
+    elif case == "not_json":
+        report.mkdir()
+        (report / "summary.json").write_text("{not json")
+    elif case == "no_figures":
+        report.mkdir()
+        (report / "summary.json").write_text("{}")
+    elif case == "nothing_limited":
+        write_report(report, {"kinematics.step_height_m": 0.05})
+    else:
+        write_report(report, within_figures(limits))
+        limits_file = tmp_path / "limits.yaml"
+        if case == "bad_limits":
+            limits_file.write_text(limits_text(shaft_peak_torque_Nm="0"))
+    assert exit_status(["check", "--limits", str(limits_file), str(report)]) == 2
+    err = capsys.readouterr().err
+    assert "--limits" in err if "limits" in case else "REPORT_DIR" in err
