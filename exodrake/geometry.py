@@ -190,13 +190,48 @@ def validate_geometry(geometry: LegGeometry) -> LegGeometry:
     return geometry
 
 
+def check_yaml_against_schema(data, schema, where: str = "") -> None:
+    """Check parsed YAML against a dataclass schema before Drake's typed loader
+    sees it, so that an unknown key or a value of the wrong type is reported with
+    its full field path (Drake's own messages name neither)."""
+    import typing
+
+    if not isinstance(data, dict):
+        raise GeometryError(
+            f"geometry field '{where or '<top>'}' = {data!r}: expected a mapping of "
+            f"{', '.join(f.name for f in dataclasses.fields(schema))}")
+    hints = typing.get_type_hints(schema)
+    known = {f.name for f in dataclasses.fields(schema)}
+    for key, value in data.items():
+        name = f"{where}{key}"
+        if key not in known:
+            raise GeometryError(
+                f"geometry field '{name}' is unknown: allowed keys here are "
+                f"{', '.join(sorted(known))}")
+        kind = hints[key]
+        if dataclasses.is_dataclass(kind):
+            check_yaml_against_schema(value, kind, name + ".")
+        elif kind is float and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise GeometryError(
+                f"geometry field '{name}' = {value!r}: must be a number (SI units)")
+        elif kind is int and (isinstance(value, bool) or not isinstance(value, int)):
+            raise GeometryError(
+                f"geometry field '{name}' = {value!r}: must be a whole number")
+
+
 def load_geometry(path: str | Path | None = None) -> LegGeometry:
     """Load and validate a geometry YAML file (default: the reference geometry)."""
+    import yaml
     from pydrake.common.yaml import yaml_load_typed
 
     path = Path(path) if path is not None else REFERENCE_GEOMETRY_FILE
     if not path.is_file():
         raise GeometryError(f"geometry file '{path}' does not exist")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise GeometryError(f"geometry file '{path}' is not valid YAML: {e}") from None
+    check_yaml_against_schema(data if data is not None else {}, LegGeometry)
     try:
         geometry = yaml_load_typed(schema=LegGeometry, filename=str(path))
     except (RuntimeError, ValueError, TypeError) as e:

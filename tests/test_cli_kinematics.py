@@ -167,7 +167,7 @@ def test_missing_out_exits_2(capsys):
 
 @pytest.mark.parametrize("edit, message", [
     (lambda text: text.replace("  CE_m: ", "  CE_m: -", 1), r"'lengths\.CE_m' = -"),
-    (lambda text: text.replace("  AB_m:", "  AC_m: 0.1\n  AB_m:", 1), r"\['AC_m'\]"),
+    (lambda text: text.replace("  AB_m:", "  AC_m: 0.1\n  AB_m:", 1), r"'lengths\.AC_m' is unknown"),
     (lambda text: text.replace("  JKL: 1", "  JKL: 3", 1), r"'branches\.JKL' = 3"),
 ])
 def test_bad_geometry_file_exits_2_naming_the_field(tmp_path, capsys, geometry_file, edit,

@@ -553,12 +553,10 @@ def test_missing_geometry_key_names_the_field(tmp_path, geometry_yaml):
 def test_unknown_geometry_key_is_an_error_naming_it(tmp_path, geometry_yaml):
     path = tmp_path / "unknown.yaml"
     path.write_text(geometry_yaml.replace("  AB_m:", "  AC_m: 0.1\n  AB_m:", 1))
-    with pytest.raises(GeometryError, match=r"\['AC_m'\] were unknown"):
+    with pytest.raises(GeometryError, match=r"'lengths\.AC_m' is unknown: allowed keys here are AB_m"):
         load_geometry(path)
 
 
-@pytest.mark.xfail(strict=True, reason="geometry.load_geometry passes on Drake's message "
-                   "'could not convert string to float', which does not name the field")
 def test_non_number_geometry_value_names_the_field(tmp_path, geometry_yaml):
     path = tmp_path / "text.yaml"
     path.write_text(_replace_line(geometry_yaml, "CE_m", "abc"))
