@@ -21,6 +21,9 @@ from exodrake.outputs import UsageError
 COMMANDS = {
     "kinematics": ("kinematics", "closed-form and Drake kinematics, frame fixed"),
     "sdf": ("sdf", "write the SDFormat models in sdf/ from a geometry file"),
+    "dynamics": ("dynamics", "crank torque and every joint force for a patient, frame fixed, "
+                             "checked by independent routes"),
+    "bench": ("bench", "cost benchmarks: `bench dynamics` (inverse dynamics), `bench walk`"),
     "report": ("report", "one self-contained HTML report for one patient"),
     "check": ("check", "check reports against safety limits (exit 1 if any exceeds)"),
     "sweep": ("sweep", "a report per patient mass and an index of peak loads against mass"),

@@ -106,3 +106,52 @@ def joint_angles_figure(kin: LegKinematics, metrics: GaitMetrics) -> Figure:
     ax.grid(True, lw=0.3)
     ax.legend(fontsize=8)
     return fig
+
+
+def crank_torque_power_figure(result) -> Figure:
+    """Crank torque and mechanical power against crank angle (the analogue of the
+    paper's torque figure), for an :class:`exodrake.dynamics.InverseDynamicsResult`.
+
+    Torque on the shaft from the frame [N m], positive counter-clockwise in x-z
+    (the sense of rotation); power u phi' [W]; crank angle of the left crank,
+    unwrapped [deg] (the start-up, if any, is the part before speed is reached)."""
+    crank_deg = np.degrees(result.motion.crank_angle_rad)
+    fig = _new_figure(6.4, 5.0)
+    ax_u, ax_p = fig.subplots(2, 1, sharex=True)
+    ax_u.plot(crank_deg, result.crank_torque_Nm, color="C0")
+    ax_u.set_ylabel("crank torque [N m]")
+    ax_u.set_title(f"Crank torque: peak |u| {np.max(np.abs(result.crank_torque_Nm)):.2f} N m",
+                   fontsize=10)
+    ax_p.plot(crank_deg, result.crank_power_W, color="C3")
+    ax_p.set_ylabel("crank power u phi' [W]")
+    ax_p.set_xlabel("crank angle phi1 [deg]")
+    span = max(float(crank_deg[-1]), 360.0)
+    ax_p.set_xticks(np.arange(0.0, span + 1.0, 90.0 if span <= 720 else 360.0))
+    for ax in (ax_u, ax_p):
+        ax.axhline(0.0, color="0.5", lw=0.5)
+        ax.grid(True, lw=0.3)
+    return fig
+
+
+def joint_force_figure(result, joint: str) -> Figure:
+    """World components of one joint's force against time, both legs (the
+    analogues of the paper's Figs. 9-10 for ``joint`` = "hip" or "knee").
+
+    Force on the distal body from the proximal one [N]: Fx forward, Fz up, and
+    the magnitude."""
+    t = result.motion.time_s
+    fig = _new_figure(6.4, 5.0)
+    axes = fig.subplots(2, 1, sharex=True)
+    for ax, leg in zip(axes, ("left", "right")):
+        F = result.joint_force_W_N[f"{leg}_{joint}"]
+        ax.plot(t, F[:, 0], color="C0", label="Fx (forward)")
+        ax.plot(t, F[:, 1], color="C1", label="Fz (up)")
+        ax.plot(t, np.hypot(F[:, 0], F[:, 1]), color="k", lw=0.8, label="|F|")
+        ax.set_ylabel(f"{leg} {joint} force [N]")
+        ax.axhline(0.0, color="0.5", lw=0.5)
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=8, ncols=3, loc="upper right")
+    axes[0].set_title(f"{joint.capitalize()} joint force on the distal link, world axes",
+                      fontsize=10)
+    axes[1].set_xlabel("time [s]")
+    return fig

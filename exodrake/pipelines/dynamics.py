@@ -1,0 +1,487 @@
+"""``exodrake dynamics``: crank torque and every joint's force for a patient, frame
+fixed, by constraint-consistent inverse dynamics in Drake, each number checked by
+an independent route.
+
+    exodrake dynamics --patient-mass KG [--patient-height M] [--crank-speed RAD_S]
+        [--startup-s S] [--anthropometry winter2009|deleva1996-male|deleva1996-female]
+        [--cycles N] [--samples-per-cycle N] [--gear-ratio R] [--efficiency E]
+        [--geometry FILE] --out DIR
+
+Writes into DIR (atomically: on any error nothing is left behind)
+
+- ``dynamics.csv``: a row per sample, evenly spaced in time (step period /
+  samples-per-cycle) over the start-up and then ``--cycles`` revolutions:
+  ``time_s``, ``crank_angle_rad``, ``crank_speed_rad_s``, ``crank_accel_rad_s2``,
+  ``crank_torque_Nm``, ``crank_power_W``, ``kinetic_energy_J``,
+  ``potential_energy_J``, and for every joint ``<joint>_Fx_N``, ``<joint>_Fz_N``
+  (world axes: x forward, z up), ``<joint>_F_N`` (magnitude) and ``<joint>_Fu_N``,
+  ``<joint>_Fv_N`` (the distal link's frame: u along its base line, v 90 deg
+  counter-clockwise).  Every force is ON the distal body FROM the proximal one
+  (:mod:`exodrake.dynamics`); the torque acts on the shaft, counter-clockwise
+  positive.
+- ``summary.json``: each peak with the crank angle and time where it occurs, the
+  motor sizing, every check with its residual, tolerance and pass/fail, the patient
+  model (segment masses, fit warnings), provenance and versions.
+- ``torque_power.svg``, ``hip_forces.svg``, ``knee_forces.svg`` (the paper's
+  Figs. 9-10 analogues, both legs).
+- ``scenario.yaml`` (the resolved scenario), ``patient.yaml``, ``geometry.yaml``.
+
+Checks (each in summary.json ``checks``): loop closure; the 17 x 17 solve; power
+balance against a finite difference of Drake's energies; the planar Newton-Euler
+route of :mod:`exodrake.newton_euler` (no Drake) for the torque and every joint
+force; mass linearity (affine in mass, and the two-solve sweep against the direct
+solve); Drake's own reaction-forces port on the tree plant (and its forward
+dynamics); a discrete SAP simulation with ball constraints driven by the computed
+torque (light PD on the crank), over the start-up and at most
+:data:`SIMULATION_MAX_CYCLES` revolutions.
+"""
+
+import dataclasses
+import hashlib
+import importlib.metadata
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from exodrake import dynamics as dyn
+from exodrake import newton_euler
+from exodrake.anthropometry import (
+    ANTHROPOMETRIC_TABLES, DEFAULT_ANTHROPOMETRY, PatientConfig, anthropometric_table,
+    fit_warnings, human_segments, human_segments_per_kg, validate_patient)
+from exodrake.cli import crank_speed_rad_s, patient_height_m, patient_mass_kg, \
+    positive_float, ranged_int
+from exodrake.geometry import REFERENCE_GEOMETRY_FILE, geometry_to_yaml, load_geometry
+from exodrake.outputs import UsageError, atomic_output_dir, save_figure, write_csv, \
+    write_json
+from exodrake.plots import crank_torque_power_figure, joint_force_figure
+
+CYCLES_RANGE = (1, 100)  # --cycles [-]
+SAMPLES_PER_CYCLE_RANGE = (36, 7200)  # --samples-per-cycle [-]
+STARTUP_RANGE_S = (0.0, 60.0)  # --startup-s [s]
+GEAR_RATIO_RANGE = (1e-3, 1e3)  # --gear-ratio [-]
+EFFICIENCY_RANGE = (0.0, 1.0)  # --efficiency, open at 0 [-]
+SIMULATION_MAX_CYCLES = 2  # revolutions simulated after the start-up [-]
+LINEARITY_MASSES_KG = (30.0, 200.0)  # ends of the affine check [kg]
+
+#: Tolerances of the checks (issue #3 where it gives one).
+TOLERANCES = {
+    "loop_closure_gap_m": 1e-10,  # [m]
+    "linear_solve_residual": 1e-10,  # relative to max |rhs| [-]
+    "power_balance": 1e-6,  # relative to peak |power| (issue #3) [-]
+    "newton_euler_torque": 1e-6,  # relative to peak |u| (issue #3) [-]
+    "newton_euler_joint_forces": 1e-6,  # worst joint, relative to its peak (issue #3) [-]
+    "mass_affine": 1e-9,  # relative to peak, per quantity [-]
+    "mass_sweep_vs_direct": 1e-9,  # relative to peak, per quantity [-]
+    "reaction_port_forward_dynamics": 1e-9,  # relative to max |vdot| [-]
+    "reaction_port_joint_forces": 1e-9,  # worst joint, relative to its peak [-]
+    "simulation_joint_forces": 1e-2,  # worst joint, relative to its peak (issue #3) [-]
+    "simulation_crank_angle_rad": 1e-2,  # [rad]
+    "simulation_crank_speed": 2e-2,  # relative to the steady speed [-]
+    "simulation_pd_torque": 0.1,  # PD share of peak |u|: "light" feedback [-]
+}
+
+
+@dataclasses.dataclass
+class DynamicsScenario:
+    """Everything ``exodrake dynamics`` was asked to do (saved as scenario.yaml)."""
+
+    patient: PatientConfig = dataclasses.field(default_factory=PatientConfig)
+    crank_speed_rad_s: float = 4.0  # steady crank speed [rad/s]
+    startup_s: float = 0.0  # smooth start-up from rest; 0: constant speed from t = 0 [s]
+    cycles: int = 2  # revolutions at speed after the start-up [-]
+    samples_per_cycle: int = 360  # samples per revolution at speed [-]
+    gear_ratio: float = 1.0  # motor speed / crank speed [-]
+    efficiency: float = 1.0  # transmission efficiency [-]
+    geometry_file: str = str(REFERENCE_GEOMETRY_FILE)
+    simulation_time_step_s: float = dyn.SIMULATION_TIME_STEP_S  # SAP step [s]
+    simulation_kp_Nm_rad: float = dyn.SIMULATION_PD_GAINS[0]  # crank PD [N m/rad]
+    simulation_kd_Nm_s_rad: float = dyn.SIMULATION_PD_GAINS[1]  # crank PD [N m s/rad]
+
+
+@dataclasses.dataclass
+class DynamicsRunResult:
+    """What :func:`run` computed (also written to ``out_dir``)."""
+
+    scenario: DynamicsScenario
+    """The resolved scenario."""
+    result: dyn.InverseDynamicsResult
+    """The direct solve for the patient: torque [N m], every joint force [N] in W and
+    in the distal link frame, energies [J], along ``result.motion``."""
+    sizing: dyn.MotorSizing
+    """Motor sizing (peaks over the run; RMS, means, work over the steady cycles)."""
+    checks: dict
+    """check name -> {"residual", "tolerance", "passed", "detail"}."""
+    summary: dict
+    """Exactly what summary.json holds."""
+    out_dir: Path
+    """The folder written."""
+
+    @property
+    def all_passed(self) -> bool:
+        return all(c["passed"] for c in self.checks.values())
+
+
+def _anthropometry(text: str) -> str:
+    import argparse
+
+    if text not in ANTHROPOMETRIC_TABLES:
+        raise argparse.ArgumentTypeError(
+            f"--anthropometry = {text!r}: allowed is one of " + ", ".join(ANTHROPOMETRIC_TABLES))
+    return text
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument(
+        "--patient-mass", type=patient_mass_kg, default=math.nan, metavar="KG",
+        help="patient body mass [kg], 30..200 (required)")
+    parser.add_argument(
+        "--patient-height", type=patient_height_m, default=1.75, metavar="M",
+        help="patient standing height [m], 1.2..2.1 (default 1.75)")
+    parser.add_argument(
+        "--crank-speed", type=crank_speed_rad_s, default=4.0, metavar="RAD_S",
+        help="steady crank speed [rad/s], in (0, 20] (default 4.0, the paper's)")
+    parser.add_argument(
+        "--startup-s", type=positive_float("--startup-s", *STARTUP_RANGE_S, unit="s"),
+        default=0.0, metavar="S",
+        help="smooth start-up from rest over S seconds [s], 0..60 "
+             "(default 0: constant speed from t = 0)")
+    parser.add_argument(
+        "--anthropometry", type=_anthropometry, default=DEFAULT_ANTHROPOMETRY,
+        metavar="|".join(ANTHROPOMETRIC_TABLES),
+        help=f"anthropometric table (default {DEFAULT_ANTHROPOMETRY})")
+    parser.add_argument(
+        "--cycles", type=ranged_int("--cycles", *CYCLES_RANGE), default=2, metavar="N",
+        help=f"crank revolutions at speed after the start-up, "
+             f"{CYCLES_RANGE[0]}..{CYCLES_RANGE[1]} (default 2)")
+    parser.add_argument(
+        "--samples-per-cycle", type=ranged_int("--samples-per-cycle", *SAMPLES_PER_CYCLE_RANGE),
+        default=360, metavar="N",
+        help=f"samples per revolution, {SAMPLES_PER_CYCLE_RANGE[0]}.."
+             f"{SAMPLES_PER_CYCLE_RANGE[1]} (default 360)")
+    parser.add_argument(
+        "--gear-ratio", type=positive_float("--gear-ratio", *GEAR_RATIO_RANGE), default=1.0,
+        metavar="R", help="motor speed / crank speed [-], 0.001..1000 (default 1: the shaft)")
+    parser.add_argument(
+        "--efficiency", type=positive_float("--efficiency", *EFFICIENCY_RANGE, lo_open=True),
+        default=1.0, metavar="E", help="transmission efficiency [-], in (0, 1] (default 1)")
+    parser.add_argument(
+        "--geometry", type=Path, default=REFERENCE_GEOMETRY_FILE, metavar="FILE",
+        help="leg geometry YAML, lengths in m (default: analyses/reference_geometry.yaml)")
+    parser.add_argument(
+        "--out", required=True, type=Path, metavar="DIR",
+        help="folder to write; replaced only once everything is written")
+
+
+def run_from_args(args) -> int:
+    out = run(patient_mass_kg=args.patient_mass, patient_height_m=args.patient_height,
+              anthropometry=args.anthropometry, crank_speed_rad_s=args.crank_speed,
+              startup_s=args.startup_s, cycles=args.cycles,
+              samples_per_cycle=args.samples_per_cycle, gear_ratio=args.gear_ratio,
+              efficiency=args.efficiency, geometry=args.geometry, out_dir=args.out,
+              progress=_stderr_progress)
+    s = out.sizing
+    failed = [name for name, c in out.checks.items() if not c["passed"]]
+    print(f"exodrake dynamics: peak crank torque {s.peak_shaft_torque_Nm:.3f} N m, "
+          f"RMS {s.rms_shaft_torque_Nm:.3f} N m, peak power {s.peak_shaft_power_W:.2f} W; "
+          f"checks: {len(out.checks) - len(failed)}/{len(out.checks)} passed"
+          + (f" (FAILED: {', '.join(failed)})" if failed else "")
+          + f"; wrote {Path(args.out).resolve()}")
+    return 0 if not failed else 1
+
+
+def _stderr_progress(message: str) -> None:
+    print(f"exodrake dynamics: {message}", file=sys.stderr, flush=True)
+
+
+def _check_range(option, value, lo, hi, unit="", lo_open=False):
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and (
+        value > lo if lo_open else value >= lo) and value <= hi
+    if not ok:
+        b = "(" if lo_open else "["
+        raise UsageError(f"{option} = {value!r}: allowed is a number in {b}{lo:g}, {hi:g}]"
+                         + (f" {unit}" if unit else ""))
+
+
+def validate_scenario(sc: DynamicsScenario) -> DynamicsScenario:
+    """Check every field; :class:`UsageError` names the option, value and range."""
+    validate_patient(sc.patient)
+    _check_range("--crank-speed", sc.crank_speed_rad_s, 0.0, 20.0, "rad/s", lo_open=True)
+    _check_range("--startup-s", sc.startup_s, *STARTUP_RANGE_S, "s")
+    for option, value, (lo, hi) in (("--cycles", sc.cycles, CYCLES_RANGE),
+                                    ("--samples-per-cycle", sc.samples_per_cycle,
+                                     SAMPLES_PER_CYCLE_RANGE)):
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+            raise UsageError(f"{option} = {value!r}: allowed is a whole number in [{lo}, {hi}]")
+    _check_range("--gear-ratio", sc.gear_ratio, *GEAR_RATIO_RANGE)
+    _check_range("--efficiency", sc.efficiency, *EFFICIENCY_RANGE, lo_open=True)
+    _check_range("simulation_time_step_s", sc.simulation_time_step_s, 1e-5, 1e-3, "s")
+    return sc
+
+
+def _check(residual, tolerance, detail):
+    residual = float(residual)
+    return {"residual": residual, "tolerance": float(tolerance),
+            "passed": bool(math.isfinite(residual) and residual <= tolerance),
+            "detail": detail}
+
+
+def _max_rel(a: dyn.InverseDynamicsResult, b: dyn.InverseDynamicsResult) -> float:
+    d = dyn.max_relative_difference(a, b)
+    lam_peak = float(np.max(np.abs(b.lambda_W_N)))
+    lam = float(np.max(np.abs(a.lambda_W_N - b.lambda_W_N))) / lam_peak
+    return max(d["crank_torque"], d["joints"], lam)
+
+
+def run(*, patient_mass_kg: float, patient_height_m: float = 1.75,
+        anthropometry: str = DEFAULT_ANTHROPOMETRY, crank_speed_rad_s: float = 4.0,
+        startup_s: float = 0.0, cycles: int = 2, samples_per_cycle: int = 360,
+        gear_ratio: float = 1.0, efficiency: float = 1.0,
+        geometry: str | Path = REFERENCE_GEOMETRY_FILE, out_dir: str | Path,
+        progress=None) -> DynamicsRunResult:
+    """Inverse dynamics of the machine worn by the patient, checked, written to
+    ``out_dir`` (module docstring).  ``progress(message)`` receives stage messages
+    (the command line prints them on stderr).  Returns a :class:`DynamicsRunResult`.
+    Raises :class:`~exodrake.outputs.UsageError` (nothing written) on bad input."""
+    say = progress or (lambda message: None)
+    clock = time.perf_counter()
+    scenario = validate_scenario(DynamicsScenario(
+        patient=PatientConfig(patient_mass_kg, patient_height_m, anthropometry),
+        crank_speed_rad_s=crank_speed_rad_s, startup_s=startup_s, cycles=cycles,
+        samples_per_cycle=samples_per_cycle, gear_ratio=gear_ratio, efficiency=efficiency,
+        geometry_file=str(geometry)))
+    geometry_file = Path(geometry)
+    leg = load_geometry(geometry_file)
+    patient = scenario.patient
+
+    # One tree plant; the patient, the exoskeleton alone and the 1 kg patient are
+    # three contexts of it.
+    model = dyn.build_dynamics_model(leg)
+    segments = human_segments(patient, leg)
+    per_kg = human_segments_per_kg(patient.patient_height_m, patient.anthropometry, leg)
+    ctx_patient = dyn.mass_context(model, segments)
+
+    # The prescribed motion and the direct solve.
+    profile = dyn.CrankProfile(scenario.crank_speed_rad_s, scenario.startup_s)
+    times, steady_start = profile.sample_times(scenario.cycles, scenario.samples_per_cycle)
+    motion = profile.at(times)
+    say(f"inverse dynamics at {times.size} samples over {times[-1]:.2f} s")
+    loop = dyn.solve_loop_motion(model, ctx_patient, motion)
+    result = dyn.inverse_dynamics(model, ctx_patient, motion, loop)
+    sizing = dyn.motor_sizing(result, steady_start, scenario.cycles, scenario.gear_ratio,
+                              scenario.efficiency)
+
+    checks = {
+        "loop_closure_gap_m": _check(
+            result.max_loop_gap_m, TOLERANCES["loop_closure_gap_m"],
+            "largest |p_WP - p_WQ| of the 8 cuts after the Drake loop solve [m]"),
+        "linear_solve_residual": _check(
+            result.solve_residual_rel, TOLERANCES["linear_solve_residual"],
+            "max |[B Jc^T][u; lambda] - (M vdot + C - tau_g)| / max |rhs| [-]"),
+    }
+
+    # Power balance: u phi' against a finite difference of Drake's energies.
+    say("power balance (6th-order central difference of Drake's KE + PE)")
+    pb = dyn.power_balance(model, ctx_patient, profile, result)
+    checks["power_balance"] = _check(
+        pb.relative_residual, TOLERANCES["power_balance"],
+        f"max |u phi' - d/dt(KE + PE)| = {pb.max_residual_W:.3e} W over peak |u phi'| = "
+        f"{pb.peak_power_W:.4g} W; derivative of Drake's CalcKineticEnergy + "
+        f"CalcPotentialEnergy by a 6th-order central difference, h = {pb.step_s:.3g} s")
+
+    # The independent planar Newton-Euler route (closed-form kinematics, no Drake).
+    say("planar Newton-Euler check (exodrake.newton_euler, no Drake)")
+    ne = newton_euler.planar_inverse_dynamics(
+        leg, newton_euler.machine_mass_properties(leg, patient), motion.crank_angle_rad,
+        motion.crank_speed_rad_s, motion.crank_accel_rad_s2)
+    ne_as_result = dataclasses.replace(result, crank_torque_Nm=ne.crank_torque_Nm,
+                                       joint_force_W_N=ne.joint_force_W_N)
+    ne_diff = dyn.max_relative_difference(result, ne_as_result)
+    checks["newton_euler_torque"] = _check(
+        ne_diff["crank_torque"], TOLERANCES["newton_euler_torque"],
+        "max |u_Drake - u_NE| / peak |u_NE|; NE: exodrake.newton_euler (closed-form "
+        "kinematics, 51 x 51 planar system per sample)")
+    checks["newton_euler_joint_forces"] = _check(
+        ne_diff["joints"], TOLERANCES["newton_euler_joint_forces"],
+        f"worst joint ({ne_diff['worst_joint']}) of max |F_Drake - F_NE| / peak |F_NE|, "
+        "all 25 joints, world x and z")
+
+    # Mass linearity: affine in mass (direct solves), and the two-solve sweep.
+    say("mass linearity (direct solves at 30 and 200 kg, and the two-solve sweep)")
+    ends = [dyn.inverse_dynamics(model, dyn.mass_context(
+        model, human_segments(dataclasses.replace(patient, patient_mass_kg=m), leg)),
+        motion, loop) for m in LINEARITY_MASSES_KG]
+    m0, m1 = LINEARITY_MASSES_KG
+    w = (patient.patient_mass_kg - m0) / (m1 - m0)
+    interpolated = dyn.combine_affine(ends[0], ends[1], w)
+    checks["mass_affine"] = _check(
+        _max_rel(interpolated, result), TOLERANCES["mass_affine"],
+        f"direct solve at {patient.patient_mass_kg:g} kg against the straight line through "
+        f"direct solves at {m0:g} and {m1:g} kg; worst of torque, lambda, every joint force")
+    (swept,) = dyn.mass_sweep(model, per_kg, motion, [patient.patient_mass_kg])
+    checks["mass_sweep_vs_direct"] = _check(
+        _max_rel(swept, result), TOLERANCES["mass_sweep_vs_direct"],
+        "r_exo + m (r_1kg - r_exo) against the direct solve; worst of torque, lambda, "
+        "every joint force")
+
+    # Drake's own reaction-forces port on the tree plant.
+    say("Drake reaction-forces port on the tree plant")
+    port = dyn.reaction_port_check(model, ctx_patient, loop, result)
+    checks["reaction_port_forward_dynamics"] = _check(
+        port.forward_dynamics_residual, TOLERANCES["reaction_port_forward_dynamics"],
+        "tree plant with u as actuation and the loop forces as applied spatial forces: "
+        "max |vdot_forward_dynamics - vdot| / max |vdot|")
+    checks["reaction_port_joint_forces"] = _check(
+        port.max_relative_difference, TOLERANCES["reaction_port_joint_forces"],
+        f"worst tree joint ({port.worst_joint}) of max |F_port - F| / peak |F|")
+
+    # Forward simulation: discrete SAP, ball constraints, the torque fed forward.
+    sim_s = scenario.startup_s + SIMULATION_MAX_CYCLES * profile.period_s
+    sim_s = min(sim_s, float(times[-1]) + profile.period_s / scenario.samples_per_cycle)
+    say(f"forward simulation (SAP, ball constraints, dt = {scenario.simulation_time_step_s:g} s) "
+        f"over {sim_s:.2f} s")
+    sim = dyn.simulate_feedforward(
+        model, ctx_patient, profile, sim_s, time_step_s=scenario.simulation_time_step_s,
+        pd_gains=(scenario.simulation_kp_Nm_rad, scenario.simulation_kd_Nm_s_rad),
+        on_progress=lambda t: say(f"  simulated {t:.1f} of {sim_s:.2f} s"))
+    sim_where = (f"SAP, dt = {sim.time_step_s:g} s, {sim.duration_s:.3f} s simulated, "
+                 f"PD kp = {sim.pd_gains[0]:g} N m/rad, kd = {sim.pd_gains[1]:g} N m s/rad")
+    checks["simulation_joint_forces"] = _check(
+        sim.max_joint_force_error_rel, TOLERANCES["simulation_joint_forces"],
+        f"worst tree joint ({sim.worst_joint}) of max |F_port - F| / peak |F| after "
+        f"t = {sim.compare_after_s:g} s, distal link frame; {sim_where}")
+    checks["simulation_crank_angle_rad"] = _check(
+        sim.max_crank_angle_error_rad, TOLERANCES["simulation_crank_angle_rad"],
+        f"max |phi_sim - phi| [rad]; {sim_where}")
+    checks["simulation_crank_speed"] = _check(
+        sim.max_crank_speed_error_rel, TOLERANCES["simulation_crank_speed"],
+        "max |phi'_sim - phi'| / steady speed; largest ball-constraint gap "
+        f"{sim.max_loop_gap_m:.2e} m")
+    checks["simulation_pd_torque"] = _check(
+        sim.max_pd_torque_rel, TOLERANCES["simulation_pd_torque"],
+        "max |kp e + kd e'| / peak |u|: the feedback is light beside the feedforward torque")
+
+    summary = _summary(scenario, leg, geometry_file, result, sizing, checks, segments,
+                       fit_warnings(patient, leg), steady_start, profile)
+    say("writing outputs")
+    with atomic_output_dir(out_dir) as tmp:
+        write_csv(tmp / "dynamics.csv", dynamics_table(result))
+        write_json(tmp / "summary.json", summary)
+        save_figure(crank_torque_power_figure(result), tmp / "torque_power.svg")
+        save_figure(joint_force_figure(result, "hip"), tmp / "hip_forces.svg")
+        save_figure(joint_force_figure(result, "knee"), tmp / "knee_forces.svg")
+        _write_yaml(tmp / "scenario.yaml", scenario, "Scenario of `exodrake dynamics`, resolved.")
+        _write_yaml(tmp / "patient.yaml", patient, "Patient of `exodrake dynamics`, resolved.")
+        (tmp / "geometry.yaml").write_text(geometry_to_yaml(
+            leg, f"Geometry used by `exodrake dynamics`, resolved from {geometry_file}\n"
+                 f"(sha256 {summary['provenance']['geometry_sha256']})."))
+    say(f"done in {time.perf_counter() - clock:.1f} s")
+    return DynamicsRunResult(scenario, result, sizing, checks, summary, Path(out_dir))
+
+
+def _write_yaml(path: Path, obj, header: str) -> None:
+    from pydrake.common.yaml import yaml_dump_typed
+
+    path.write_text(f"# {header}\n" + yaml_dump_typed(obj))
+
+
+def dynamics_table(result: dyn.InverseDynamicsResult) -> pd.DataFrame:
+    """One row per sample; columns named with their unit (module docstring)."""
+    m = result.motion
+    columns = {
+        "time_s": m.time_s, "crank_angle_rad": m.crank_angle_rad,
+        "crank_speed_rad_s": m.crank_speed_rad_s, "crank_accel_rad_s2": m.crank_accel_rad_s2,
+        "crank_torque_Nm": result.crank_torque_Nm, "crank_power_W": result.crank_power_W,
+        "kinetic_energy_J": result.kinetic_energy_J,
+        "potential_energy_J": result.potential_energy_J,
+    }
+    for name in dyn.JOINT_NAMES:
+        F_W, F_L = result.joint_force_W_N[name], result.joint_force_L_N[name]
+        columns[f"{name}_Fx_N"] = F_W[:, 0]
+        columns[f"{name}_Fz_N"] = F_W[:, 1]
+        columns[f"{name}_F_N"] = np.hypot(F_W[:, 0], F_W[:, 1])
+        columns[f"{name}_Fu_N"] = F_L[:, 0]
+        columns[f"{name}_Fv_N"] = F_L[:, 1]
+    return pd.DataFrame(columns)
+
+
+def _peak(values: np.ndarray, motion: dyn.CrankMotion) -> dict:
+    i = int(np.argmax(np.abs(values)))
+    return {"value": float(values[i]), "abs_value": float(abs(values[i])),
+            "crank_angle_rad": float(motion.crank_angle_rad[i]),
+            "crank_angle_deg_mod_360": float(np.degrees(motion.crank_angle_rad[i]) % 360.0),
+            "time_s": float(motion.time_s[i])}
+
+
+SIGN_CONVENTION = (
+    "Every joint force is the force ON the distal body FROM the proximal body, at the "
+    "joint point [N]: Fx, Fz in world axes (x forward, z up, origin at the crank pivot A); "
+    "Fu, Fv in the distal body's link frame (u along its base line, v 90 deg "
+    "counter-clockwise in the x-z plane). Distal/proximal pairs: exodrake.dynamics.JOINTS. "
+    "The crank torque acts on the shaft from the frame, positive counter-clockwise in x-z "
+    "(about -y), the sense of a positive crank angle; the right crank is at phi + pi.")
+
+
+def _summary(scenario, leg, geometry_file, result, sizing, checks, segments, warnings,
+             steady_start, profile) -> dict:
+    table = anthropometric_table(scenario.patient.anthropometry)
+    motion = result.motion
+    return {
+        "scenario": dataclasses.asdict(scenario),
+        "sign_convention": SIGN_CONVENTION,
+        "motion": {
+            "kind": "start-up then constant speed" if scenario.startup_s > 0 else
+                    "constant speed from t = 0",
+            "startup_law": "speed = omega_0 * smootherstep(t / startup_s), "
+                           "smootherstep(x) = 10x^3 - 15x^4 + 6x^5 (C2 speed)",
+            "samples": int(motion.time_s.size),
+            "steady_first_sample": int(steady_start),
+            "time_step_s": float(motion.time_s[1] - motion.time_s[0]),
+            "duration_s": float(motion.time_s[-1]),
+            "period_s": profile.period_s,
+        },
+        "peaks": {
+            "crank_torque_Nm": _peak(result.crank_torque_Nm, motion),
+            "crank_power_W": _peak(result.crank_power_W, motion),
+            "joint_force_N": {name: _peak(np.hypot(*result.joint_force_W_N[name].T), motion)
+                              for name in dyn.JOINT_NAMES},
+        },
+        "motor_sizing": dataclasses.asdict(sizing),
+        "checks": checks,
+        "all_checks_passed": all(c["passed"] for c in checks.values()),
+        "patient_model": {
+            "patient_mass_kg": scenario.patient.patient_mass_kg,
+            "patient_height_m": scenario.patient.patient_height_m,
+            "anthropometry": scenario.patient.anthropometry,
+            "citation": table.citation,
+            "note": table.note,
+            "segments_per_leg": {
+                name: {"mass_kg": s.mass_kg, "p_BoBcm_B_m": s.p_BoBcm_B,
+                       "I_yy_about_com_kg_m2": s.I_planar_kg_m2,
+                       "body": {"thigh": "thigh_FGL", "shank": "shank_LKM",
+                                "foot": "sole frame S on shank_LKM"}[name]}
+                for name, s in segments.items()},
+            "human_mass_both_legs_kg": 2.0 * sum(s.mass_kg for s in segments.values()),
+            "fit_warnings": warnings,
+        },
+        "exoskeleton_moving_mass_kg": sum(
+            mp.mass_kg for mp in newton_euler.machine_mass_properties(leg).values()),
+        "provenance": {
+            "geometry_file": str(geometry_file),
+            "geometry_sha256": hashlib.sha256(geometry_file.read_bytes()).hexdigest(),
+            "exodrake_version": _version("exodrake", "0+unknown"),
+            "drake_version": _version("drake", "unknown"),
+            "numpy_version": np.__version__,
+            "python_version": ".".join(map(str, sys.version_info[:3])),
+        },
+    }
+
+
+def _version(distribution: str, fallback: str) -> str:
+    try:
+        return importlib.metadata.version(distribution)
+    except importlib.metadata.PackageNotFoundError:
+        return fallback
