@@ -268,6 +268,10 @@ class LoopMotion:
     newton_iterations: int  # total Newton steps taken after the first sample
 
 
+#: Largest crank step between two Newton solves of the loop motion [rad].
+MAX_CRANK_STEP_RAD = 0.2
+
+
 def solve_loop_motion(model: DynamicsModel, context, motion: CrankMotion, *,
                       tol_m: float = 1e-13, max_iter: int = 20) -> LoopMotion:
     """q, v, vdot and Jc along ``motion`` with :class:`exodrake.model.LoopKinematics`.
@@ -287,25 +291,46 @@ def solve_loop_motion(model: DynamicsModel, context, motion: CrankMotion, *,
     q = lk.solve(phi[:1], 0.0, 0.0).q[0].copy()
     dq_dphi = d2q_dphi2 = None
     max_gap, steps = 0.0, 0
+
+    def newton(q):
+        nonlocal steps
+        for _ in range(max_iter):
+            plant.SetPositions(context, q)
+            gap = lk.gaps(context)
+            if np.max(np.abs(gap)) < tol_m:
+                return q, float(np.max(np.abs(gap)))
+            q[dep] -= np.linalg.solve(lk.jacobian(context)[:, dep], gap)
+            steps += 1
+        raise RuntimeError(f"loop solve did not converge at crank angle {q[ic]:.6f} rad "
+                           f"(gap {np.max(np.abs(gap)):.3e} m)")
+
+    def slope(q):
+        J = lk.jacobian(context)
+        out = np.zeros(nv)
+        out[ic], out[dep] = 1.0, -np.linalg.solve(J[:, dep], J[:, ic])
+        return out
+
     for i in range(n):
         if i > 0:
             dphi = phi[i] - phi[i - 1]
+            # Jumps wider than MAX_CRANK_STEP_RAD are walked in first-order steps so
+            # that Newton stays on the assembly branch.
+            k = int(math.ceil(abs(dphi) / MAX_CRANK_STEP_RAD))
+            if k > 1:
+                for sub in range(1, k):
+                    q = q + dq_dphi * dphi / k
+                    q[ic] = phi[i - 1] + dphi * sub / k
+                    q, _ = newton(q)
+                    dq_dphi = slope(q)
+                dphi, d2q_dphi2 = dphi / k, None
             q = q + dq_dphi * dphi + (0.5 * d2q_dphi2 * dphi ** 2 if d2q_dphi2 is not None
                                       else 0.0)
             q[ic] = phi[i]
-            for _ in range(max_iter):
-                plant.SetPositions(context, q)
-                gap = lk.gaps(context)
-                if np.max(np.abs(gap)) < tol_m:
-                    break
-                q[dep] -= np.linalg.solve(lk.jacobian(context)[:, dep], gap)
-                steps += 1
-            else:
-                raise RuntimeError(
-                    f"loop solve did not converge at crank angle {phi[i]:.6f} rad "
-                    f"(gap {np.max(np.abs(gap)):.3e} m)")
-        plant.SetPositions(context, q)
-        max_gap = max(max_gap, float(np.max(np.abs(lk.gaps(context)))))
+            q, gap = newton(q)  # leaves the context at q
+        else:
+            plant.SetPositions(context, q)
+            gap = float(np.max(np.abs(lk.gaps(context))))
+        max_gap = max(max_gap, gap)
         J = lk.jacobian(context)
         Jd_inv_jc = np.linalg.solve(J[:, dep], J[:, ic])
         dq_dphi = np.zeros(nv)
@@ -720,10 +745,12 @@ class SimulationCheck:
 
 #: Defaults of the simulation check.  Open loop, the crank speed drifts (2 % after
 #: 1 s at dt = 1e-3 s on a test leg: the error accumulates, it does not fall with
-#: dt); light PD on the crank keeps it on the prescribed motion, and the remaining
-#: errors fall linearly with dt (forces 1.2 %, 0.6 %, 0.3 % of peak at dt = 1e-3,
-#: 5e-4, 2.5e-4 s).
-SIMULATION_TIME_STEP_S = 5e-4
+#: dt); light PD on the crank keeps it on the prescribed motion, and what remains
+#: is a lag of the simulated crank behind the prescribed one that falls linearly
+#: with dt.  The forces follow the crank with that lag: on the reference geometry,
+#: 75 kg, 4 rad/s, the worst joint (D) is off by 1.9 % of its peak at dt = 5e-4 s
+#: and 0.94 % at 2.5e-4 s (the crank lags 3.5e-3 and 1.7e-3 rad).
+SIMULATION_TIME_STEP_S = 2.5e-4
 SIMULATION_PD_GAINS = (10.0, 1.0)  # kp [N m/rad], kd [N m s/rad]
 
 

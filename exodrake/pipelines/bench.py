@@ -69,11 +69,9 @@ def run_from_args(args) -> int:
 def _walk(json_output: bool) -> int:
     try:
         walk = importlib.import_module("exodrake.pipelines.walk")
-    except ModuleNotFoundError as e:
-        if e.name != "exodrake.pipelines.walk":
-            raise
-        raise UsageError("`bench walk` needs exodrake/pipelines/walk.py, which does not "
-                         "exist yet (the walking stage is not written)") from None
+    except ImportError as e:
+        raise UsageError("`bench walk` needs exodrake.pipelines.walk, which cannot be "
+                         f"imported ({e})") from None
     benchmark = getattr(walk, "benchmark", None)
     if benchmark is None:
         raise UsageError("`bench walk` needs exodrake.pipelines.walk.benchmark(json_output) "

@@ -97,7 +97,10 @@ class DynamicsScenario:
     gear_ratio: float = 1.0  # motor speed / crank speed [-]
     efficiency: float = 1.0  # transmission efficiency [-]
     geometry_file: str = str(REFERENCE_GEOMETRY_FILE)
-    simulation_time_step_s: float = dyn.SIMULATION_TIME_STEP_S  # SAP step [s]
+    # SAP time step as the crank rotation per step: the simulation's lag behind the
+    # prescribed crank is about one step, so its force error scales with omega dt;
+    # 1e-3 rad is dt = 2.5e-4 s at 4 rad/s (exodrake.dynamics.SIMULATION_TIME_STEP_S).
+    simulation_crank_step_rad: float = 1e-3  # [rad]
     simulation_kp_Nm_rad: float = dyn.SIMULATION_PD_GAINS[0]  # crank PD [N m/rad]
     simulation_kd_Nm_s_rad: float = dyn.SIMULATION_PD_GAINS[1]  # crank PD [N m s/rad]
 
@@ -218,7 +221,8 @@ def validate_scenario(sc: DynamicsScenario) -> DynamicsScenario:
             raise UsageError(f"{option} = {value!r}: allowed is a whole number in [{lo}, {hi}]")
     _check_range("--gear-ratio", sc.gear_ratio, *GEAR_RATIO_RANGE)
     _check_range("--efficiency", sc.efficiency, *EFFICIENCY_RANGE, lo_open=True)
-    _check_range("simulation_time_step_s", sc.simulation_time_step_s, 1e-5, 1e-3, "s")
+    _check_range("simulation_crank_step_rad", sc.simulation_crank_step_rad, 0.0, 1e-2, "rad",
+                 lo_open=True)
     return sc
 
 
@@ -236,20 +240,25 @@ def _max_rel(a: dyn.InverseDynamicsResult, b: dyn.InverseDynamicsResult) -> floa
     return max(d["crank_torque"], d["joints"], lam)
 
 
-def run(*, patient_mass_kg: float, patient_height_m: float = 1.75,
-        anthropometry: str = DEFAULT_ANTHROPOMETRY, crank_speed_rad_s: float = 4.0,
+def run(*, patient_mass_kg: float = math.nan, patient_height_m: float = 1.75,
+        anthropometry: str = DEFAULT_ANTHROPOMETRY, patient: PatientConfig | None = None,
+        crank_speed_rad_s: float = 4.0,
         startup_s: float = 0.0, cycles: int = 2, samples_per_cycle: int = 360,
         gear_ratio: float = 1.0, efficiency: float = 1.0,
         geometry: str | Path = REFERENCE_GEOMETRY_FILE, out_dir: str | Path,
         progress=None) -> DynamicsRunResult:
     """Inverse dynamics of the machine worn by the patient, checked, written to
     ``out_dir`` (module docstring).  ``progress(message)`` receives stage messages
-    (the command line prints them on stderr).  Returns a :class:`DynamicsRunResult`.
+    (the command line prints them on stderr).  The patient is ``patient`` if given,
+    else (patient_mass_kg, patient_height_m, anthropometry).  Returns a
+    :class:`DynamicsRunResult` (``.summary`` is summary.json's content).
     Raises :class:`~exodrake.outputs.UsageError` (nothing written) on bad input."""
     say = progress or (lambda message: None)
     clock = time.perf_counter()
+    if patient is None:
+        patient = PatientConfig(patient_mass_kg, patient_height_m, anthropometry)
     scenario = validate_scenario(DynamicsScenario(
-        patient=PatientConfig(patient_mass_kg, patient_height_m, anthropometry),
+        patient=dataclasses.replace(patient),
         crank_speed_rad_s=crank_speed_rad_s, startup_s=startup_s, cycles=cycles,
         samples_per_cycle=samples_per_cycle, gear_ratio=gear_ratio, efficiency=efficiency,
         geometry_file=str(geometry)))
@@ -341,10 +350,10 @@ def run(*, patient_mass_kg: float, patient_height_m: float = 1.75,
     # Forward simulation: discrete SAP, ball constraints, the torque fed forward.
     sim_s = scenario.startup_s + SIMULATION_MAX_CYCLES * profile.period_s
     sim_s = min(sim_s, float(times[-1]) + profile.period_s / scenario.samples_per_cycle)
-    say(f"forward simulation (SAP, ball constraints, dt = {scenario.simulation_time_step_s:g} s) "
-        f"over {sim_s:.2f} s")
+    sim_dt = min(1e-3, scenario.simulation_crank_step_rad / scenario.crank_speed_rad_s)
+    say(f"forward simulation (SAP, ball constraints, dt = {sim_dt:.3g} s) over {sim_s:.2f} s")
     sim = dyn.simulate_feedforward(
-        model, ctx_patient, profile, sim_s, time_step_s=scenario.simulation_time_step_s,
+        model, ctx_patient, profile, sim_s, time_step_s=sim_dt,
         pd_gains=(scenario.simulation_kp_Nm_rad, scenario.simulation_kd_Nm_s_rad),
         on_progress=lambda t: say(f"  simulated {t:.1f} of {sim_s:.2f} s"))
     sim_where = (f"SAP, dt = {sim.time_step_s:g} s, {sim.duration_s:.3f} s simulated, "

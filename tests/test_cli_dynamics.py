@@ -1,0 +1,143 @@
+"""``exodrake dynamics`` and ``exodrake bench`` end to end, through exodrake.cli.main:
+what is written, that every check passes, identical bytes on a rerun, and that bad
+input exits 2 with a message naming the option and value, leaving no folder."""
+
+import json
+import sys
+import types
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from exodrake.cli import main
+from exodrake.dynamics import JOINT_NAMES
+from exodrake.geometry import REFERENCE_GEOMETRY_FILE, geometry_to_yaml
+from exodrake.outputs import UsageError
+from test_kinematics import handmade_geometry
+
+OUTPUT_FILES = ("dynamics.csv", "geometry.yaml", "hip_forces.svg", "knee_forces.svg",
+                "patient.yaml", "scenario.yaml", "summary.json", "torque_power.svg")
+CSV_COLUMNS = (["time_s", "crank_angle_rad", "crank_speed_rad_s", "crank_accel_rad_s2",
+                "crank_torque_Nm", "crank_power_W", "kinetic_energy_J", "potential_energy_J"]
+               + [f"{j}_{c}_N" for j in JOINT_NAMES for c in ("Fx", "Fz", "F", "Fu", "Fv")])
+# Short and fast: one revolution at 8 rad/s, 36 samples (the simulation is 0.8 s).
+FAST = ["--cycles", "1", "--samples-per-cycle", "36", "--crank-speed", "8"]
+
+
+def exit_status(argv) -> int:
+    try:
+        return main(argv)
+    except SystemExit as e:
+        return e.code
+
+
+@pytest.fixture(scope="module")
+def geometry_file(tmp_path_factory) -> Path:
+    if REFERENCE_GEOMETRY_FILE.is_file():
+        return REFERENCE_GEOMETRY_FILE
+    path = tmp_path_factory.mktemp("geometry") / "handmade.yaml"
+    path.write_text(geometry_to_yaml(handmade_geometry(), "hand-made test leg"))
+    return path
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory, geometry_file) -> Path:
+    out = tmp_path_factory.mktemp("run") / "out"
+    assert main(["dynamics", "--patient-mass", "75", "--geometry", str(geometry_file),
+                 "--out", str(out), *FAST]) == 0
+    return out
+
+
+def test_writes_every_file_and_nothing_else(run_dir):
+    assert sorted(p.name for p in run_dir.iterdir()) == sorted(OUTPUT_FILES)
+    assert not [p for p in run_dir.parent.iterdir() if p.name.startswith(".")]
+
+
+def test_csv_has_every_column_and_consistent_power(run_dir):
+    table = pd.read_csv(run_dir / "dynamics.csv")
+    assert list(table.columns) == CSV_COLUMNS
+    assert len(table) == 36
+    power = table["crank_torque_Nm"] * table["crank_speed_rad_s"]
+    assert (power - table["crank_power_W"]).abs().max() <= 1e-8 * power.abs().max()
+
+
+def test_summary_reports_every_check_passed_and_the_peaks(run_dir):
+    summary = json.loads((run_dir / "summary.json").read_text())
+    for name, check in summary["checks"].items():
+        assert check["passed"], (name, check)
+        assert {"residual", "tolerance", "detail"} <= set(check)
+    assert summary["checks"]["power_balance"]["tolerance"] == 1e-6
+    assert summary["checks"]["newton_euler_joint_forces"]["tolerance"] == 1e-6
+    assert summary["checks"]["simulation_joint_forces"]["tolerance"] == 1e-2
+    peak = summary["peaks"]["crank_torque_Nm"]
+    assert {"value", "crank_angle_rad", "time_s"} <= set(peak)
+    assert set(summary["peaks"]["joint_force_N"]) == set(JOINT_NAMES)
+    assert {"peak_shaft_torque_Nm", "rms_shaft_torque_Nm", "peak_shaft_power_W",
+            "mean_shaft_power_W", "work_per_cycle_J"} <= set(summary["motor_sizing"])
+    model = summary["patient_model"]
+    assert model["patient_mass_kg"] == 75.0 and set(model["segments_per_leg"]) == {
+        "thigh", "shank", "foot"}
+    assert "fit_warnings" in model and "distal" in summary["sign_convention"]
+
+
+def test_same_inputs_give_the_same_bytes(run_dir, geometry_file, tmp_path):
+    again = tmp_path / "again"
+    assert main(["dynamics", "--patient-mass", "75", "--geometry", str(geometry_file),
+                 "--out", str(again), *FAST]) == 0
+    for name in OUTPUT_FILES:
+        assert (again / name).read_bytes() == (run_dir / name).read_bytes(), name
+
+
+BAD = [
+    ([], "--patient-mass", "nan"),
+    (["--patient-mass", "0"], "--patient-mass", "'0'"),
+    (["--patient-mass", "-5"], "--patient-mass", "'-5'"),
+    (["--patient-mass", "nan"], "--patient-mass", "'nan'"),
+    (["--patient-mass", "250"], "--patient-mass", "'250'"),
+    (["--patient-mass", "75", "--patient-height", "2.5"], "--patient-height", "'2.5'"),
+    (["--patient-mass", "75", "--patient-height", "0"], "--patient-height", "'0'"),
+    (["--patient-mass", "75", "--anthropometry", "dempster"], "--anthropometry", "'dempster'"),
+    (["--patient-mass", "75", "--crank-speed", "0"], "--crank-speed", "'0'"),
+    (["--patient-mass", "75", "--crank-speed", "25"], "--crank-speed", "'25'"),
+    (["--patient-mass", "75", "--crank-speed", "-1"], "--crank-speed", "'-1'"),
+    (["--patient-mass", "75", "--cycles", "0"], "--cycles", "'0'"),
+    (["--patient-mass", "75", "--cycles", "1.5"], "--cycles", "'1.5'"),
+    (["--patient-mass", "75", "--cycles", "x"], "--cycles", "'x'"),
+    (["--patient-mass", "75", "--startup-s", "-1"], "--startup-s", "'-1'"),
+    (["--patient-mass", "75", "--efficiency", "0"], "--efficiency", "'0'"),
+]
+
+
+@pytest.mark.parametrize("args, option, value", BAD)
+def test_bad_input_exits_2_naming_option_and_value(args, option, value, tmp_path, capsys,
+                                                   geometry_file):
+    out = tmp_path / "out"
+    status = exit_status(["dynamics", *args, "--geometry", str(geometry_file), "--out",
+                          str(out)])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert option in err and value in err and "allowed" in err, err
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_bench_dynamics_json_prints_the_three_keys(capsys, geometry_file):
+    assert main(["bench", "dynamics", "--json", "--samples", "36",
+                 "--geometry", str(geometry_file)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert {"id_cost_ratio", "sweep_cost_ratio", "peak_rss_mb"} <= set(report)
+    assert all(report[k] > 0 for k in ("id_cost_ratio", "sweep_cost_ratio", "peak_rss_mb"))
+
+
+def test_bench_walk_without_the_walk_stage_is_a_usage_error(monkeypatch):
+    """(Through the dispatcher's own function: exodrake.cli imports every listed
+    pipeline, walk included, before dispatching; UsageError is exit status 2.)"""
+    from exodrake.pipelines.bench import _walk
+
+    monkeypatch.setitem(sys.modules, "exodrake.pipelines.walk", None)
+    with pytest.raises(UsageError, match="needs exodrake.pipelines.walk"):
+        _walk(True)
+    monkeypatch.setitem(sys.modules, "exodrake.pipelines.walk",
+                        types.ModuleType("exodrake.pipelines.walk"))
+    with pytest.raises(UsageError, match=r"benchmark\(json_output\)"):
+        _walk(False)
