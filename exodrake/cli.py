@@ -24,6 +24,7 @@ COMMANDS = {
     "dynamics": ("dynamics", "crank torque and every joint force for a patient, frame fixed, "
                              "checked by independent routes"),
     "bench": ("bench", "cost benchmarks: `bench dynamics` (inverse dynamics), `bench walk`"),
+    "walk": ("walk", "walking on the floor: contact, friction, joint loads, animation"),
     "report": ("report", "one self-contained HTML report for one patient"),
     "check": ("check", "check reports against safety limits (exit 1 if any exceeds)"),
     "sweep": ("sweep", "a report per patient mass and an index of peak loads against mass"),

@@ -108,6 +108,88 @@ def joint_angles_figure(kin: LegKinematics, metrics: GaitMetrics) -> Figure:
     return fig
 
 
+# ---------------------------------------------------------------------------
+# Walking on the floor (exodrake walk; the paper's Figs. 7-10).  Each takes an
+# exodrake.simulation.WalkResult: times [s], positions [m] in W (x forward, z up).
+_LEG_STYLE = {"left": dict(color="C0", ls="-"), "right": dict(color="C1", ls="--")}
+
+
+def walk_frame_travel_figure(result) -> Figure:
+    """Frame (pivot A) travel x and height z against time [mm]."""
+    fig = _new_figure(6.4, 4.0)
+    ax_x, ax_z = fig.subplots(2, 1, sharex=True)
+    ax_x.plot(result.time_s, result.frame_x_m * 1e3, color="C0")
+    ax_x.set_ylabel("frame x, forward [mm]")
+    ax_x.set_title(f"Frame travel: {result.frame_x_m[-1] * 1e3:.0f} mm in "
+                   f"{result.time_s[-1]:.2f} s", fontsize=10)
+    ax_z.plot(result.time_s, result.frame_z_m * 1e3, color="C2")
+    ax_z.set_ylabel("frame z, up [mm]")
+    ax_z.set_xlabel("time [s]")
+    for ax in (ax_x, ax_z):
+        ax.grid(True, lw=0.3)
+    return fig
+
+
+def walk_sole_position_figure(result) -> Figure:
+    """Sole centre-of-mass position x and z of both legs against time (the
+    paper's Fig. 7) [mm]."""
+    fig = _new_figure(6.4, 4.4)
+    ax_x, ax_z = fig.subplots(2, 1, sharex=True)
+    for leg, style in _LEG_STYLE.items():
+        p = result.p_WP_W[(leg, "sole")]
+        ax_x.plot(result.time_s, p[:, 0] * 1e3, label=f"{leg} sole", **style)
+        ax_z.plot(result.time_s, p[:, 2] * 1e3, label=f"{leg} sole", **style)
+    ax_x.set_ylabel("x, forward [mm]")
+    ax_z.set_ylabel("z, up [mm]")
+    ax_z.set_xlabel("time [s]")
+    ax_x.set_title("Sole centre of mass, walking (cf. paper Fig. 7)", fontsize=10)
+    for ax in (ax_x, ax_z):
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=8)
+    return fig
+
+
+def walk_sole_velocity_figure(result) -> Figure:
+    """Sole centre-of-mass velocity components of both legs against time (the
+    paper's Fig. 8) [m/s]."""
+    fig = _new_figure(6.4, 4.4)
+    ax_x, ax_z = fig.subplots(2, 1, sharex=True)
+    for leg, style in _LEG_STYLE.items():
+        v = result.v_WP_W[(leg, "sole")]
+        ax_x.plot(result.time_s, v[:, 0], label=f"{leg} sole", **style)
+        ax_z.plot(result.time_s, v[:, 2], label=f"{leg} sole", **style)
+    ax_x.set_ylabel("vx [m/s]")
+    ax_z.set_ylabel("vz [m/s]")
+    ax_z.set_xlabel("time [s]")
+    ax_x.set_title("Sole centre-of-mass velocity, walking (cf. paper Fig. 8)", fontsize=10)
+    for ax in (ax_x, ax_z):
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=8)
+    return fig
+
+
+def walk_joint_force_figure(result, joint: str) -> Figure:
+    """World-axis components of the force on the distal link from the proximal
+    at ``joint`` ("hip": on the thigh from the frame, the paper's Fig. 9;
+    "knee": on the shank from the thigh, its Fig. 10), both legs [N]."""
+    fig = _new_figure(6.4, 4.4)
+    ax_x, ax_z = fig.subplots(2, 1, sharex=True)
+    for leg, style in _LEG_STYLE.items():
+        F = result.reaction_F_W[f"{leg}_{joint}"]
+        ax_x.plot(result.time_s, F[:, 0], lw=0.9, label=f"{leg} {joint}", **style)
+        ax_z.plot(result.time_s, F[:, 2], lw=0.9, label=f"{leg} {joint}", **style)
+    ax_x.set_ylabel("Fx, forward [N]")
+    ax_z.set_ylabel("Fz, up [N]")
+    ax_z.set_xlabel("time [s]")
+    figure_no = {"hip": 9, "knee": 10}.get(joint)
+    ax_x.set_title(f"{joint.capitalize()} force on the distal link, world axes"
+                   + (f" (cf. paper Fig. {figure_no})" if figure_no else ""), fontsize=10)
+    for ax in (ax_x, ax_z):
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=8)
+    return fig
+
+
 def crank_torque_power_figure(result) -> Figure:
     """Crank torque and mechanical power against crank angle (the analogue of the
     paper's torque figure), for an :class:`exodrake.dynamics.InverseDynamicsResult`.

@@ -1,0 +1,225 @@
+"""Walking on the floor (exodrake.simulation, exodrake.pipelines.walk), issue #4.
+
+Tiers: physics invariants of a short walk at the default time step (loop gap,
+work-energy budget, speed control, contact forces on the soles); the
+quasi-static weight balance; failure detection with the simulated time in the
+error; bad input exits 2 and writes nothing; the command line end to end, twice,
+byte for byte.  Runs are short (well under a second of simulated time each) to
+keep the file within about two minutes on two shared cores.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from exodrake.anthropometry import PatientConfig
+from exodrake.cli import main
+from exodrake.geometry import REFERENCE_GEOMETRY_FILE, load_geometry
+from exodrake.pipelines.walk import make_config
+from exodrake.simulation import (BALL_GAP_TOLERANCE_M, DEFAULT_TIME_STEP_S, WalkDiverged,
+                                 energy_budget, simulate_walk, stand_weight_balance)
+
+SHORT_WALK_S = 0.6  # simulated time of the physics tests [s]
+WEIGHT_TOLERANCE = 0.02  # quasi-static vertical force vs weight carried (issue #4) [-]
+#: Work-energy residual allowed, relative to the energy that flowed (shaft,
+#: harness and contact work): what the time stepping itself dissipates.  Measured
+#: 0.03 % over 0.6 s at 0.25 ms; about 10 % at 1 ms [-].
+ENERGY_RESIDUAL_TOLERANCE = 0.01
+
+
+@pytest.fixture(scope="module")
+def leg():
+    return load_geometry(REFERENCE_GEOMETRY_FILE)
+
+
+@pytest.fixture(scope="module")
+def config():
+    return make_config(PatientConfig(75.0, 1.75), duration_s=SHORT_WALK_S)
+
+
+@pytest.fixture(scope="module")
+def walk(leg, config):
+    return simulate_walk(leg, config)
+
+
+# ---------------------------------------------------------------------------
+# Physics invariants
+def test_loop_gap_stays_within_tolerance(walk):
+    assert walk.loop_gap_m.max() <= BALL_GAP_TOLERANCE_M
+
+
+def test_the_machine_walks_forward_on_one_sole_at_a_time(walk):
+    assert walk.frame_x_m[-1] > 0.05  # [m] in 0.6 s at about 0.19 m/s
+    normal = np.stack([walk.contact_F_W[leg][:, 2] for leg in ("left", "right")])
+    assert np.all(normal >= 0.0)  # the ground only pushes
+    assert np.all(normal.max(axis=0) > 0.0)  # something always stands on the floor
+
+
+def test_speed_controller_holds_the_crank(walk, config):
+    # A stiff speed controller: within 5 % of the set point throughout.
+    error = np.abs(walk.crank_speed_rad_s - config.crank_speed_rad_s)
+    assert error.max() < 0.05 * config.crank_speed_rad_s
+
+
+def test_work_energy_budget_closes(walk):
+    budget = energy_budget(walk)
+    assert budget.contact_work_J <= 0.0  # the soles dissipate
+    assert abs(budget.residual_relative) < ENERGY_RESIDUAL_TOLERANCE
+
+
+def test_reaction_forces_are_on_the_distal_link_and_balance_the_frame(leg, config):
+    """Standing still, the frame is in equilibrium: the forces on its child bodies
+    (shaft, rockers, thighs, link 6) from it, as the reaction port gives them
+    (force on the child at the joint), sum to minus what the frame loads them
+    with, i.e. sum F_z = harness force - frame weight.  Checks the sign
+    convention and that the ball-constraint forces are folded into the tree
+    joints' reactions."""
+    from pydrake.multibody.tree import JointIndex
+    from pydrake.systems.analysis import Simulator
+
+    from exodrake.simulation import GRAVITY_M_S2, build_walker, set_initial_state
+
+    walker = build_walker(leg, config, desired_crank_speed_rad_s=0.0)
+    root = walker.diagram.CreateDefaultContext()
+    set_initial_state(walker, root, 0.0)
+    simulator = Simulator(walker.diagram, root)
+    simulator.AdvanceTo(0.4)
+    plant = walker.plant
+    ctx = plant.GetMyContextFromRoot(root)
+    frame = walker.machine.body("frame")
+    forces = plant.get_reaction_forces_output_port().Eval(ctx)
+    total_z, children = 0.0, []
+    for i in range(plant.num_joints()):
+        joint = plant.get_joint(JointIndex(i))
+        if joint.parent_body().index() == frame.index():
+            R_WJc = joint.frame_on_child().CalcPoseInWorld(ctx).rotation().matrix()
+            total_z += (R_WJc @ forces[i].translational())[2]
+            children.append(joint.name())
+    assert len(children) == 7  # shaft_A and, per leg, E, hip, F6
+    # Newton on the frame (it is still settling by a few mm/s^2):
+    # m a_z = -m g + F_harness - sum F_z.
+    a_z = plant.get_generalized_acceleration_output_port().Eval(ctx)[
+        plant.GetJointByName("frame_z").velocity_start()]
+    expected = walker.harness_force_N - frame.get_mass(ctx) * (GRAVITY_M_S2 + a_z)
+    assert total_z == pytest.approx(expected, rel=1e-3)
+
+
+def test_quasi_static_weight_balance(leg, config):
+    balance = stand_weight_balance(leg, config)
+    assert abs(balance.relative_error) <= WEIGHT_TOLERANCE, balance
+
+
+def test_default_time_step_is_the_studys_choice():
+    study = json.loads((Path(__file__).resolve().parent.parent / "analyses"
+                        / "walk_timestep_study.json").read_text())
+    assert study["chosen_time_step_s"] == DEFAULT_TIME_STEP_S
+
+
+# ---------------------------------------------------------------------------
+# Failure detection
+def test_absurd_time_step_stops_naming_the_time(leg):
+    config = make_config(PatientConfig(75.0, 1.75), duration_s=0.3, time_step_s=0.05)
+    with pytest.raises(WalkDiverged, match=r"diverged at t = \d+\.\d+ s: "):
+        simulate_walk(leg, config)
+
+
+def test_sole_sinking_is_the_frame_through_the_floor(leg, config):
+    soft = dataclasses.replace(config, duration_s=0.5, hydroelastic_modulus_Pa=1e3)
+    with pytest.raises(WalkDiverged, match=r"at t = \d+\.\d+ s: (frame through the floor|"
+                                           r"loop-closure gap)"):
+        simulate_walk(leg, soft)
+
+
+def test_loop_gap_past_tolerance_is_reported_with_its_time(leg, config):
+    with pytest.raises(WalkDiverged, match=r"at t = 0\.\d+ s: loop-closure gap .* exceeds"):
+        simulate_walk(leg, dataclasses.replace(config, duration_s=0.1), gap_limit_m=1e-9)
+
+
+def test_feet_slipping_without_progress(leg):
+    # Nearly frictionless floor, frame starting at rest (else it would coast on),
+    # fast crank (two revolutions in 1.26 s).
+    config = dataclasses.replace(make_config(
+        PatientConfig(75.0, 1.75), duration_s=1.3, mu=0.02, crank_speed_rad_s=10.0),
+        start_frame_at_rest=True)
+    with pytest.raises(WalkDiverged, match="feet slipping without progress"):
+        simulate_walk(leg, config, expected_advance_per_rev_m=0.3)
+
+
+# ---------------------------------------------------------------------------
+# Command line
+@pytest.mark.parametrize("option, value, allowed", [
+    ("--patient-mass", "10", r"\[30, 200\] kg"),
+    ("--body-weight-support", "120", r"\[0, 100\] %"),
+    ("--body-weight-support", "-1", r"\[0, 100\] %"),
+    ("--mu", "0", r"\(0, 10\]"),
+    ("--mu", "-0.5", r"\(0, 10\]"),
+    ("--steps", "0", r"whole number in \[1, 1000\]"),
+    ("--duration", "0", r"\(0, 3600\] s"),
+])
+def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, option, value, allowed):
+    out = tmp_path / "walk"
+    argv = ["walk", "--out", str(out)]
+    if option != "--patient-mass":
+        argv += ["--patient-mass", "75"]
+    with pytest.raises(SystemExit) as e:
+        main(argv + [option, value])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert option in err and pytest.approx(0) is not None
+    import re
+    assert re.search(allowed, err), err
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_static_friction_below_dynamic_is_refused(tmp_path, capsys):
+    out = tmp_path / "walk"
+    code = main(["walk", "--patient-mass", "75", "--mu", "1.2", "--mu-static", "1.0",
+                 "--out", str(out)])
+    assert code == 2
+    assert "--mu-static" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_divergence_exits_1_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "walk"
+    code = main(["walk", "--patient-mass", "75", "--duration", "0.3", "--time-step", "0.05",
+                 "--no-animation", "--out", str(out)])
+    assert code == 1
+    assert "diverged at t = " in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_end_to_end_twice_gives_identical_bytes(tmp_path):
+    outs = [tmp_path / "a", tmp_path / "b"]
+    for out in outs:
+        assert main(["walk", "--patient-mass", "75", "--duration", "0.3",
+                     "--out", str(out)]) == 0
+    expected = {"walk.csv", "summary.json", "timing.json", "frame_travel.svg",
+                "sole_com_position.svg", "sole_com_velocity.svg", "hip_forces.svg",
+                "knee_forces.svg", "animation.html", "config.yaml", "geometry.yaml"}
+    assert {p.name for p in outs[0].iterdir()} == expected
+    for name in sorted(expected - {"timing.json"}):
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
+    summary = json.loads((outs[0] / "summary.json").read_text())
+    assert summary["max_loop_gap_m"] <= BALL_GAP_TOLERANCE_M
+    assert summary["checks"]["quasi_static_weight_balance_within_2_percent"] is True
+    assert "explanation" in summary["paper"]
+    timing = json.loads((outs[0] / "timing.json").read_text())
+    assert timing["real_time_factor"] > 0 and timing["peak_rss_mb"] > 0
+    html = (outs[0] / "animation.html").read_text()
+    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:500]
+    assert "<script src=" not in html  # self-contained: nothing fetched to play
+    import pandas as pd
+    table = pd.read_csv(outs[0] / "walk.csv")
+    for column in ("time_s", "frame_x_m", "frame_z_m", "left_sole_az_m_s2",
+                   "crank_torque_Nm", "left_hip_Fx_N", "right_knee_Fz_link_N",
+                   "left_contact_peak_pressure_Pa", "right_slip_speed_m_s", "loop_gap_m"):
+        assert column in table.columns
+    assert math.isclose(table["time_s"].iloc[-1], 0.3, abs_tol=1e-9)
