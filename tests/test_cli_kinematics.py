@@ -80,6 +80,7 @@ def test_summary_has_the_gait_figures_provenance_and_the_paper(run_dir, geometry
         assert field in summary, field
     for field in ("step_height_m", "step_length_m", "hip_range_deg", "knee_range_deg",
                   "min_transmission_angle_deg", *DRAKE_FIELDS, "drake_check",
+                  "max_drake_loop_gap_m",
                   "dyad_assembly_margin_m", "dyad_min_transmission_angle_deg",
                   "geometry_sha256", "exodrake_version", "drake_version"):
         assert field in summary, field

@@ -195,6 +195,7 @@ def drake_vs_closed_form_or_reason(geometry: LegGeometry, crank_angles_rad: np.n
             "max_drake_vs_closed_form_error_m": None,
             "max_drake_vs_closed_form_velocity_rel_error": None,
             "max_drake_vs_closed_form_acceleration_rel_error": None,
+            "max_drake_loop_gap_m": None,
             "drake_check": f"unavailable: {e}",
         }
     check = drake_vs_closed_form(geometry, crank_angles_rad, crank_rate_rad_s)
@@ -202,6 +203,8 @@ def drake_vs_closed_form_or_reason(geometry: LegGeometry, crank_angles_rad: np.n
         "max_drake_vs_closed_form_error_m": check["max_position_error_m"],
         "max_drake_vs_closed_form_velocity_rel_error": check["max_velocity_rel_error"],
         "max_drake_vs_closed_form_acceleration_rel_error": check["max_acceleration_rel_error"],
+        # Largest loop-closure gap left by Drake's Newton solve, if the model reports it.
+        "max_drake_loop_gap_m": check.get("max_loop_gap_m"),
         "drake_check": "done: Newton solve of the loop constraints in Drake "
                        "(exodrake.model.drake_vs_closed_form)",
     }
