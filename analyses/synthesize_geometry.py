@@ -8,7 +8,8 @@ sample counts, single-process optimizers.  Writes analyses/reference_geometry.ya
 
 Targets (issue #2; the paper's section 3; shared/reference/anthropometrics.md):
     foot M: vertical extent 50 mm, horizontal extent 150 mm, lower stroke flat
-        (vertical deviation <= 5 mm over >= 40 % of the cycle), moving backwards
+        (vertical deviation <= 5 mm over >= 40 % of the cycle), a clean ovoid
+        (no back-and-forth hook: metrics.path_reversal_m = 0), moving backwards
         (-x) in stance so that the machine walks forwards (+x) for a positive
         crank rate;
     thigh F-L 0.40-0.45 m, shank L-M 0.40-0.47 m;
@@ -224,7 +225,7 @@ def metric_residuals(geometry: LegGeometry) -> np.ndarray:
     try:
         kin = solve_leg(geometry, PHI)
     except AssemblyError as e:
-        return np.full(12, _failure_penalty(e.crank_angle_rad) * (4 - DYAD_NAMES.index(e.dyad)))
+        return np.full(13, _failure_penalty(e.crank_angle_rad) * (4 - DYAD_NAMES.index(e.dyad)))
     m = gait_metrics(kin)
     hinge = lambda v: max(0.0, v)  # noqa: E731
     thigh = np.linalg.norm(kin.p_AoP_W["L"][0] - kin.p_AoP_W["F"][0])
@@ -242,6 +243,7 @@ def metric_residuals(geometry: LegGeometry) -> np.ndarray:
         hinge(m.stance_dx_m + 0.12) / 0.005,  # foot must move back (-x) in stance
         (thigh - THIGH_M) / 0.01,
         (shank - SHANK_M) / 0.01,
+        m.path_reversal_m / 0.001,  # a clean ovoid: no back-and-forth hook
     ])
 
 
@@ -294,7 +296,8 @@ def main(argv=None) -> int:
         f"min transmission angle {m.min_transmission_angle_deg:.1f} deg "
         f"({m.min_transmission_dyad}),\n"
         f"hip range {m.hip_range_deg:.1f} deg, knee range {m.knee_range_deg:.1f} deg "
-        f"(min {m.knee_min_deg:.1f} deg, max in stance {m.stance_knee_max_deg:.1f} deg).")
+        f"(min {m.knee_min_deg:.1f} deg, max in stance {m.stance_knee_max_deg:.1f} deg),\n"
+        f"path reversal {m.path_reversal_m * 1e3:.2f} mm (0 for a clean ovoid).")
     args.out.write_text(geometry_to_yaml(g, header))
     print(header)
     print(f"wrote {args.out}")

@@ -150,8 +150,8 @@ def solve_dyad(P1, V1, A1, l1, P2, V2, A2, l2, branch: int, name: str, crank_ang
     if np.any(bad):
         i = int(np.argmax(bad))
         raise AssemblyError(name, np.atleast_1d(crank_angle_rad)[i],
-                            f"|P2-P1| = {np.linalg.norm(w[i]):.6f} m is outside "
-                            f"[|l1-l2|, l1+l2] = [{abs(l1 - l2):.6f}, {l1 + l2:.6f}] m")
+                            f"|P2-P1| = {np.linalg.norm(w[i]):.9g} m is outside "
+                            f"[|l1-l2|, l1+l2] = [{abs(l1 - l2):.9g}, {l1 + l2:.9g}] m")
     Q = P1 + l1 * _u(alpha)
     d = Q - P2
     beta = np.arctan2(d[:, 1], d[:, 0])

@@ -17,6 +17,11 @@ stance window
 stance fraction
     the largest contiguous fraction of the cycle over which the foot's vertical
     spread stays within ``FLAT_TOLERANCE_M`` (issue #2 asks for >= 0.40).
+path reversal [m]
+    total variation of the foot's x over the cycle minus twice the step length:
+    zero for a clean ovoid (x moves back once and forward once), positive by twice
+    the length of every back-and-forth hook.  A hook on the lower stroke drags the
+    loaded foot forward on the floor.
 """
 
 from __future__ import annotations
@@ -48,14 +53,58 @@ class GaitMetrics:
     knee_min_deg: float  # negative is hyperextension [deg]
     stance_knee_max_deg: float  # largest knee flexion inside the stance window [deg]
     knee_swing_peak_deg: float  # largest knee flexion over the cycle [deg]
+    path_reversal_m: float  # total variation of x minus 2 x step length [m]
 
 
-def _cyclic_spread(z: np.ndarray) -> np.ndarray:
-    """spread[i, k] = max - min of z over the k+1 samples starting at i (cyclic)."""
+def _window_spreads(z: np.ndarray, k: int) -> np.ndarray:
+    """spread[i] = max - min of z over the k samples starting at i (cyclic), O(N)."""
+    from collections import deque
+
     n = z.size
-    idx = (np.arange(n)[:, None] + np.arange(n)[None, :]) % n
-    w = z[idx]
-    return np.maximum.accumulate(w, axis=1) - np.minimum.accumulate(w, axis=1)
+    zz = np.concatenate([z, z[: k - 1]])
+    out = np.empty(n)
+    hi, lo = deque(), deque()  # indices of decreasing maxima / increasing minima
+    for j, v in enumerate(zz):
+        while hi and zz[hi[-1]] <= v:
+            hi.pop()
+        while lo and zz[lo[-1]] >= v:
+            lo.pop()
+        hi.append(j)
+        lo.append(j)
+        i = j - k + 1
+        if i < 0:
+            continue
+        if hi[0] < i:
+            hi.popleft()
+        if lo[0] < i:
+            lo.popleft()
+        out[i] = zz[hi[0]] - zz[lo[0]]
+    return out
+
+
+def _longest_flat_run(z: np.ndarray, tol: float) -> int:
+    """Most consecutive samples (cyclic, at most N) whose spread stays <= tol, O(N)."""
+    from collections import deque
+
+    n = z.size
+    zz = np.concatenate([z, z])
+    hi, lo = deque(), deque()
+    best, i = 0, 0
+    for j, v in enumerate(zz):
+        while hi and zz[hi[-1]] <= v:
+            hi.pop()
+        while lo and zz[lo[-1]] >= v:
+            lo.pop()
+        hi.append(j)
+        lo.append(j)
+        while zz[hi[0]] - zz[lo[0]] > tol or j - i + 1 > n:
+            i += 1
+            if hi[0] < i:
+                hi.popleft()
+            if lo[0] < i:
+                lo.popleft()
+        best = max(best, j - i + 1)
+    return best
 
 
 def gait_metrics(kin: LegKinematics) -> GaitMetrics:
@@ -63,10 +112,9 @@ def gait_metrics(kin: LegKinematics) -> GaitMetrics:
     M = kin.p_AoP_W["M"]
     x, z = M[:, 0], M[:, 1]
     n = z.size
-    spread = _cyclic_spread(z)
     k = int(np.ceil(STANCE_WINDOW_FRACTION * n))
-    start = int(np.argmin(spread[:, k - 1]))
-    flat_len = np.sum(spread <= FLAT_TOLERANCE_M, axis=1)  # spread grows with k
+    spread = _window_spreads(z, k)
+    start = int(np.argmin(spread))
     window = (start + np.arange(k)) % n
     hip, knee = kin.hip_angle_deg, kin.knee_angle_deg
     mins = {name: float(np.min(mu)) for name, mu in kin.transmission_angle_deg.items()}
@@ -74,8 +122,8 @@ def gait_metrics(kin: LegKinematics) -> GaitMetrics:
     return GaitMetrics(
         step_height_m=float(z.max() - z.min()),
         step_length_m=float(x.max() - x.min()),
-        stance_flatness_m=float(spread[start, k - 1]),
-        stance_fraction=float(flat_len.max() / n),
+        stance_flatness_m=float(spread[start]),
+        stance_fraction=float(_longest_flat_run(z, FLAT_TOLERANCE_M) / n),
         stance_dx_m=float(x[window[-1]] - x[window[0]]),
         stance_start_index=start,
         stance_window_samples=k,
@@ -87,4 +135,5 @@ def gait_metrics(kin: LegKinematics) -> GaitMetrics:
         knee_min_deg=float(knee.min()),
         stance_knee_max_deg=float(knee[window].max()),
         knee_swing_peak_deg=float(knee.max()),
+        path_reversal_m=float(np.sum(np.abs(np.diff(np.append(x, x[0])))) - 2.0 * (x.max() - x.min())),
     )
