@@ -115,9 +115,11 @@ GRAVITY_M_S2 = 9.81  # Drake's default gravity magnitude, along -z [m/s^2]
 DEFAULT_TIME_STEP_S = 2.5e-4
 #: Loop-closure gap allowed throughout a run with ball constraints [m] (issue #4).
 BALL_GAP_TOLERANCE_M = 1e-5
-#: Bushing closures are compliant by design: their gap is reported, and only a gap
-#: past this (a loop coming apart) stops the run [m].
-BUSHING_GAP_LIMIT_M = 5e-3
+#: Bushing closures are compliant by design (exodrake.model: k = 1e5 N/m, the
+#: stiffest that the 30 g rocker keeps explicitly stable at 0.25 ms), so under
+#: walking loads of ~2 kN they open by centimetres: their gap is reported, and
+#: only a gap past this (a loop coming apart) stops the run [m].
+BUSHING_GAP_LIMIT_M = 0.05
 #: Standing time, crank held, that settles the soles before a walk starts [s].
 SETTLE_TIME_S = 0.3
 
@@ -561,6 +563,15 @@ class Probe:
         return out
 
 
+def gravity_potential_energy_J(plant, ctx) -> float:
+    """M g z_cm of everything that moves, z = 0 at the ground [J].  (Drake's
+    CalcPotentialEnergy would add the bushings' elastic energy, but
+    LinearBushingRollPitchYaw does not implement it; with ball closures the two
+    agree.)"""
+    return float(plant.CalcTotalMass(ctx) * GRAVITY_M_S2
+                 * plant.CalcCenterOfMassPositionInWorld(ctx)[2])
+
+
 # ---------------------------------------------------------------------------
 # The run
 @dataclasses.dataclass
@@ -594,7 +605,7 @@ class WalkResult:
     slip_speed_m_s: dict
     loop_gap_m: np.ndarray  # largest closure gap [m]
     kinetic_energy_J: np.ndarray  # [J]
-    potential_energy_J: np.ndarray  # gravity, z = 0 at the ground [J]
+    potential_energy_J: np.ndarray  # gravity only, z = 0 at the ground [J]
     initial_kinetic_energy_J: float  # at t = 0 [J]
     initial_potential_energy_J: float  # at t = 0 [J]
     shaft_work_J: np.ndarray  # cumulative work of the crank torque [J]
@@ -671,7 +682,7 @@ def simulate_walk(geometry: LegGeometry, config: WalkConfig, *,
     gap_limit = gap_limit_m if gap_limit_m is not None else (
         BALL_GAP_TOLERANCE_M if config.closure == "ball" else BUSHING_GAP_LIMIT_M)
     z0 = probe.frame_z.get_translation(ctx)
-    ke0, pe0 = plant.CalcKineticEnergy(ctx), plant.CalcPotentialEnergy(ctx)
+    ke0, pe0 = plant.CalcKineticEnergy(ctx), gravity_potential_energy_J(plant, ctx)
     upper = upper_body_mass_kg(PatientConfig(config.patient_mass_kg, config.patient_height_m,
                                              config.anthropometry))
 
@@ -702,7 +713,7 @@ def simulate_walk(geometry: LegGeometry, config: WalkConfig, *,
         rows["torque"].append(actuation_port.Eval(ctx)[probe.actuator_index])
         rows["gap"].append(probe.loop_gap_m(ctx))
         rows["ke"].append(plant.CalcKineticEnergy(ctx))
-        rows["pe"].append(plant.CalcPotentialEnergy(ctx))
+        rows["pe"].append(gravity_potential_energy_J(plant, ctx))
         rows["w_shaft"].append(acc["w_shaft"])
         rows["w_contact"].append(acc["w_contact"])
         rows["w_harness"].append(walker.harness_force_N * (rows["z"][-1] - z0))

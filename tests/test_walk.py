@@ -223,3 +223,10 @@ def test_cli_end_to_end_twice_gives_identical_bytes(tmp_path):
                    "left_contact_peak_pressure_Pa", "right_slip_speed_m_s", "loop_gap_m"):
         assert column in table.columns
     assert math.isclose(table["time_s"].iloc[-1], 0.3, abs_tol=1e-9)
+
+
+def test_bushing_closures_run_and_report_their_gap(leg, config):
+    """Bushings are compliant (exodrake.model: 1e5 N/m): the loops open by far
+    more than the ball constraints' 1e-5 m, and the run reports it."""
+    result = simulate_walk(leg, dataclasses.replace(config, duration_s=0.3, closure="bushing"))
+    assert BALL_GAP_TOLERANCE_M < result.loop_gap_m.max() < 0.05
