@@ -278,9 +278,9 @@ def solve_loop_motion(model: DynamicsModel, context, motion: CrankMotion, *,
 
     The first sample comes from ``LoopKinematics.solve`` (continued from the zero
     configuration); each next one from Newton on ``LoopKinematics.gaps`` started at
-    the second-order prediction q + q' dphi + q'' dphi^2 / 2 (q' = dq/dphi from the
-    velocity solve, q'' from the acceleration solve where the crank turns), which
-    converges in one or two steps.  Leaves ``context`` at the last sample."""
+    the Taylor prediction q + q' dphi + q'' dphi^2 / 2 + q''' dphi^3 / 6 (q' = dq/dphi
+    from the velocity solve, q'' from the acceleration solve where the crank turns,
+    q''' from the change of q''), which converges in about one step at 1 deg.  Leaves ``context`` at the last sample."""
     lk, plant = model.loop, model.machine.plant
     phi, w, al = motion.crank_angle_rad, motion.crank_speed_rad_s, motion.crank_accel_rad_s2
     n = phi.size
@@ -289,7 +289,7 @@ def solve_loop_motion(model: DynamicsModel, context, motion: CrankMotion, *,
     Q, V, VD = np.zeros((n, nv)), np.zeros((n, nv)), np.zeros((n, nv))
     JC = np.zeros((n, 2 * len(lk.cuts), nv))
     q = lk.solve(phi[:1], 0.0, 0.0).q[0].copy()
-    dq_dphi = d2q_dphi2 = None
+    dq_dphi = d2q_dphi2 = d3q_dphi3 = None
     max_gap, steps = 0.0, 0
 
     def newton(q):
@@ -323,8 +323,11 @@ def solve_loop_motion(model: DynamicsModel, context, motion: CrankMotion, *,
                     q, _ = newton(q)
                     dq_dphi = slope(q)
                 dphi, d2q_dphi2 = dphi / k, None
-            q = q + dq_dphi * dphi + (0.5 * d2q_dphi2 * dphi ** 2 if d2q_dphi2 is not None
-                                      else 0.0)
+            q = q + dq_dphi * dphi
+            if d2q_dphi2 is not None:
+                q += 0.5 * d2q_dphi2 * dphi ** 2
+                if d3q_dphi3 is not None:
+                    q += d3q_dphi3 * dphi ** 3 / 6.0
             q[ic] = phi[i]
             q, gap = newton(q)  # leaves the context at q
         else:
@@ -340,8 +343,13 @@ def solve_loop_motion(model: DynamicsModel, context, motion: CrankMotion, *,
         vd = np.zeros(nv)
         vd[ic] = al[i]
         vd[dep] = -Jd_inv_jc * al[i] - np.linalg.solve(J[:, dep], lk.bias(context))
-        # vdot = q' phi'' + q'' phi'^2: q'' for the next prediction.
+        # vdot = q' phi'' + q'' phi'^2: q'' for the next prediction, and q''' from
+        # the change of q'' since the last sample (the prediction is then O(dphi^4)).
+        previous = d2q_dphi2
         d2q_dphi2 = (vd - dq_dphi * al[i]) / w[i] ** 2 if abs(w[i]) > 1e-3 else None
+        d3q_dphi3 = None
+        if previous is not None and d2q_dphi2 is not None and phi[i] != phi[i - 1]:
+            d3q_dphi3 = (d2q_dphi2 - previous) / (phi[i] - phi[i - 1])
         Q[i], V[i], VD[i], JC[i] = q, v, vd, J
     return LoopMotion(Q, V, VD, JC, max_gap, steps)
 
