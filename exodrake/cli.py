@@ -28,6 +28,7 @@ COMMANDS = {
     "report": ("report", "one self-contained HTML report for one patient"),
     "check": ("check", "check reports against safety limits (exit 1 if any exceeds)"),
     "sweep": ("sweep", "a report per patient mass and an index of peak loads against mass"),
+    "nightly": ("nightly", "regression scenarios against the committed baselines"),
 }
 
 
