@@ -96,6 +96,7 @@ class PaperFigure:
     agrees: bool | None  # None: not computed (e.g. walking not run)
     criterion: str  # what "agrees" means here
     source: str = ""
+    note: str = ""  # e.g. why ours differs
 
 
 @dataclasses.dataclass
@@ -160,7 +161,8 @@ tr.fail td:last-child{color:#9b1111;font-weight:700}tr.na td:last-child{color:#7
 .verdict{font-size:1.15em;padding:.5em .8em;border-radius:4px;display:inline-block}
 .verdict.pass{background:#e5f4e7;color:#11651f}.verdict.fail{background:#fde8e8;color:#9b1111}
 .verdict.na{background:#f2f2f2;color:#444}
-pre{background:#f7f7f7;border:1px solid #ddd;padding:.8em;overflow-x:auto;font-size:.85em}
+pre{background:#f7f7f7;border:1px solid #ddd;padding:.8em;overflow:auto;max-height:32em;
+ font-size:.85em}
 figure{margin:1em 0}figure img{max-width:100%;height:auto;border:1px solid #eee}
 figcaption{color:#444;font-size:.9em}.status{color:#555;font-style:italic}
 nav a{margin-right:1em}.warn{color:#8a5a00}
@@ -243,9 +245,9 @@ def render_paper(paper: list) -> str:
     for p in paper:
         verdict = "not computed" if p.agrees is None else ("agrees" if p.agrees else
                                                            "DIFFERS")
-        rows.append([p.quantity, p.paper, p.ours, p.criterion, p.source, verdict])
+        rows.append([p.quantity, p.paper, p.ours, p.criterion, p.source, p.note, verdict])
         classes.append(_verdict_class(p.agrees))
-    return render_table(Table("", ["figure", "paper", "ours", "agrees when", "from",
+    return render_table(Table("", ["figure", "paper", "ours", "agrees when", "from", "note",
                                    "result"], rows, classes))
 
 

@@ -54,8 +54,9 @@ from exodrake.anthropometry import DEFAULT_ANTHROPOMETRY, PatientConfig, fit_war
     validate_patient
 from exodrake.cli import patient_height_m, patient_mass_kg, ranged_int
 from exodrake.geometry import REFERENCE_GEOMETRY_FILE, REPO_ROOT, load_geometry
-from exodrake.limits import Limits, check_limits, limits_table, load_limits
+from exodrake.limits import Limits, check_limits, load_limits
 from exodrake.outputs import UsageError, atomic_output_dir, write_json
+from exodrake.outputs import _clean  # the JSON form summary.json holds
 from exodrake.report import Check, PaperFigure, Plot, ReportData, Section, Table, fmt
 
 DEFAULT_LIMITS_FILE = REPO_ROOT / "analyses" / "limits.yaml"
@@ -98,6 +99,10 @@ class ReportConfig:
     walk_steps: int = WALK_STEPS  # crank revolutions walked [-]
     crank_speed_rad_s: float = CRANK_SPEED_RAD_S  # [rad/s]
     kinematics_samples: int = KINEMATICS_SAMPLES  # rows of kinematics.csv [-]
+    # The dynamics' motion: constant speed, revolutions and samples per revolution
+    # (exodrake dynamics' defaults; its checks are stated for them).
+    dynamics_cycles: int = 2  # [-]
+    dynamics_samples_per_cycle: int = 360  # [-]
     geometry_file: str = str(REFERENCE_GEOMETRY_FILE)
     limits_file: str = str(DEFAULT_LIMITS_FILE)
 
@@ -162,13 +167,25 @@ def command_line(config: ReportConfig, out_dir: Path) -> str:
     argv += ["--walk", "--steps", str(config.walk_steps)] if config.walk else ["--no-walk"]
     argv += ["--limits", config.limits_file, "--geometry", config.geometry_file,
              "--out", str(out_dir)]
-    return shlex.join(argv)
+    # Settings the command line does not offer (a caller such as a test set them).
+    default = ReportConfig()
+    extra = [f"{f}={getattr(config, f)!r}" for f in
+             ("crank_speed_rad_s", "kinematics_samples", "dynamics_cycles",
+              "dynamics_samples_per_cycle") if getattr(config, f) != getattr(default, f)]
+    if config.patient.anthropometry != default.patient.anthropometry:
+        extra.append(f"anthropometry={config.patient.anthropometry!r}")
+    text = shlex.join(argv)
+    return text + (f"  # and, not on the command line: {', '.join(extra)}" if extra else "")
 
 
 def run_from_args(args) -> int:
     config = config_from_args(args)
     out_dir = args.out if args.out is not None else default_out_dir(config)
-    summary = run(config=config, out_dir=out_dir)
+    try:
+        summary = run(config=config, out_dir=out_dir)
+    except StageFailed as e:
+        print(f"exodrake report: error: {e}; nothing was written", file=sys.stderr)
+        return 1
     limits = summary["limits"]
     if limits["passed"] is False:
         for c in limits["checks"]:
@@ -231,13 +248,13 @@ def run(*, config: ReportConfig, out_dir: str | Path, progress_stream=None,
 
         # Stage 2: inverse dynamics, frame fixed.
         progress.start("dynamics (frame fixed)")
-        dyn = run_dynamics_stage(config, tmp / "dynamics", dynamics_module)
+        dyn = run_dynamics_stage(config, tmp / "dynamics", dynamics_module, progress_stream)
         progress.done(dyn.status)
 
         # Stage 3: walking on the floor.
         if config.walk:
             progress.start(f"walking ({config.walk_steps} steps)")
-            walk = run_walk_stage(config, tmp / "walk", walk_module)
+            walk = run_walk_stage(config, tmp / "walk", walk_module, progress_stream)
             progress.done(walk.status)
         else:
             walk = StageResult("not run: --no-walk", None, None)
@@ -257,6 +274,11 @@ def run(*, config: ReportConfig, out_dir: str | Path, progress_stream=None,
     return summary
 
 
+class StageFailed(RuntimeError):
+    """A stage could not produce its results (e.g. the walk diverged): the
+    report is not written, rather than written without them."""
+
+
 @dataclasses.dataclass
 class StageResult:
     status: str  # "done" or why not ("not run: ...", "unavailable: ...")
@@ -274,23 +296,47 @@ def _stage_module(name: str, override):
         return None, f"unavailable: exodrake.pipelines.{name} cannot be imported ({e})"
 
 
-def run_dynamics_stage(config: ReportConfig, folder: Path, module=None) -> StageResult:
+def run_dynamics_stage(config: ReportConfig, folder: Path, module=None,
+                       progress_stream=None) -> StageResult:
     module, reason = _stage_module("dynamics", module)
     if module is None:
         return StageResult(reason, None, None)
-    summary = module.run(
-        patient=config.patient, geometry=config.geometry_file,
-        crank_speed_rad_s=config.crank_speed_rad_s, out_dir=folder)
-    return StageResult("done", summary, folder)
+    stream = progress_stream or sys.stderr
+
+    def progress(message):
+        print(f"exodrake report:       dynamics: {message}", file=stream, flush=True)
+
+    result = module.run(
+        patient_mass_kg=config.patient.patient_mass_kg,
+        patient_height_m=config.patient.patient_height_m,
+        anthropometry=config.patient.anthropometry,
+        crank_speed_rad_s=config.crank_speed_rad_s, cycles=config.dynamics_cycles,
+        samples_per_cycle=config.dynamics_samples_per_cycle, geometry=config.geometry_file,
+        out_dir=folder, progress=progress)
+    return StageResult("done", result.summary, folder)
 
 
-def run_walk_stage(config: ReportConfig, folder: Path, module=None) -> StageResult:
+def run_walk_stage(config: ReportConfig, folder: Path, module=None,
+                   progress_stream=None) -> StageResult:
     module, reason = _stage_module("walk", module)
     if module is None:
         return StageResult(reason, None, None)
-    summary = module.run(
-        patient=config.patient, geometry=config.geometry_file, steps=config.walk_steps,
-        crank_speed_rad_s=config.crank_speed_rad_s, out_dir=folder)
+    stream = progress_stream or sys.stderr
+
+    def progress(t_s, duration_s):
+        print(f"exodrake report:       walking: {t_s:.1f} of {duration_s:.1f} s simulated",
+              file=stream, flush=True)
+
+    from exodrake.simulation import WalkDiverged
+
+    try:
+        summary = module.run(
+            patient=config.patient, geometry=config.geometry_file, steps=config.walk_steps,
+            crank_speed_rad_s=config.crank_speed_rad_s, out_dir=folder, progress=progress)
+    except WalkDiverged as e:
+        # A report without its walking loads would pass a limits check it never
+        # faced: fail instead (--no-walk asks for the frame-fixed report explicitly).
+        raise StageFailed(f"walking: {e} (--no-walk gives the frame-fixed report)") from e
     return StageResult("done", summary, folder)
 
 
@@ -395,6 +441,92 @@ def kinematics_checks(kin_summary: dict) -> list:
     return out
 
 
+def dynamics_figures(dyn_summary: dict, table: pd.DataFrame) -> tuple[dict, dict]:
+    """Figures ``fixed.*``: the peaks of the dynamics summary (crank torque and
+    power, every joint's resultant force, with where they occur), the peaks of the
+    world force components from ``dynamics.csv``, and the motor sizing."""
+    figures, where = peaks_from_table(table, "fixed")
+    peaks = dyn_summary["peaks"]
+    named = {"fixed.peak_crank_torque_Nm": peaks["crank_torque_Nm"],
+             "fixed.peak_crank_power_W": peaks["crank_power_W"]}
+    named.update({f"fixed.peak_force_N.{j}": p for j, p in peaks["joint_force_N"].items()})
+    for figure, peak in named.items():
+        figures[figure] = peak["abs_value"]
+        where[figure] = {"time_s": peak["time_s"], "crank_angle_rad": peak["crank_angle_rad"]}
+    figures.update(_numbers({"motor_sizing": dyn_summary["motor_sizing"]}, "fixed"))
+    for key in ("exoskeleton_moving_mass_kg",):
+        figures[f"fixed.{key}"] = dyn_summary[key]
+    figures["fixed.human_mass_both_legs_kg"] = \
+        dyn_summary["patient_model"]["human_mass_both_legs_kg"]
+    return figures, where
+
+
+def dynamics_checks(dyn_summary: dict) -> list:
+    """Every check of the dynamics summary (residual, tolerance, pass/fail)."""
+    return [Check(f"dynamics: {name.replace('_', ' ')}", f"dynamics: checks.{name}",
+                  c["residual"], c["tolerance"], "", "<=", bool(c["passed"]),
+                  c.get("detail", "")) for name, c in dyn_summary["checks"].items()]
+
+
+#: Walk summary entries that are not result figures: inputs, text, wall-clock.
+WALK_NOT_FIGURES = ("configuration", "provenance", "paper", "timing", "checks",
+                    "peak_joint_forces")
+#: issue #4 item 7: loop gap <= 1e-5 m; vertical contact force equals the weight
+#: carried within 2 % in a quasi-static instant.
+WALK_LOOP_GAP_TOL_M = 1e-5
+WALK_WEIGHT_TOL = 0.02
+
+
+def walk_figures(walk_summary: dict) -> tuple[dict, dict]:
+    """Figures ``walk.*`` from the walk's summary (every number in it but the
+    inputs and timings), the hip and knee force components, and where each hip
+    and knee peak occurs."""
+    figures = _numbers({k: v for k, v in walk_summary.items() if k not in WALK_NOT_FIGURES},
+                       "walk")
+    where = {}
+    for joint, peak in walk_summary.get("peak_joint_forces", {}).items():
+        for component, name in (("F_N", "peak_force_N"), ("Fx_N", "peak_Fx_N"),
+                                ("Fz_N", "peak_Fz_N")):
+            figure = f"walk.{name}.{joint}"
+            figures[figure] = peak[component]
+            time_key = "time_s" if component == "F_N" else f"{component[:2]}_time_s"
+            if time_key in peak:
+                where[figure] = {"time_s": peak[time_key]}
+    return figures, where
+
+
+def walk_checks(walk_summary: dict) -> list:
+    """The walk's checks, with residual and tolerance."""
+    out = []
+    gap = walk_summary.get("max_loop_gap_m")
+    out.append(Check("walking: largest loop-closure gap", "walk: max_loop_gap_m", gap,
+                     WALK_LOOP_GAP_TOL_M, "m", "<=",
+                     None if gap is None else bool(gap <= WALK_LOOP_GAP_TOL_M),
+                     f"at t = {walk_summary.get('max_loop_gap_time_s', float('nan')):.3f} s"))
+    balance = walk_summary.get("quasi_static_weight_balance", {})
+    rel = balance.get("relative_error")
+    out.append(Check("walking: quasi-static vertical contact force vs weight carried",
+                     "walk: quasi_static_weight_balance.relative_error",
+                     None if rel is None else abs(rel), WALK_WEIGHT_TOL, "-", "<=",
+                     None if rel is None else bool(abs(rel) <= WALK_WEIGHT_TOL),
+                     "crank held still, after settling"))
+    mean_fz, weight = (walk_summary.get("revolution_mean_vertical_contact_force_N"),
+                       walk_summary.get("weight_carried_N"))
+    rel = None if mean_fz is None or weight is None or not math.isfinite(mean_fz) else \
+        abs(mean_fz - weight) / weight
+    out.append(Check("walking: mean vertical contact force over revolutions vs weight",
+                     "walk: revolution_mean_vertical_contact_force_N", rel, WALK_WEIGHT_TOL,
+                     "-", "<=", None if rel is None else bool(rel <= WALK_WEIGHT_TOL),
+                     "" if rel is not None else "needs at least 2 revolutions"))
+    budget = walk_summary.get("energy_budget", {})
+    out.append(Check("walking: energy budget residual / shaft work",
+                     "walk: energy_budget.residual_relative",
+                     budget.get("residual_relative"), None, "-", "<=", None,
+                     "reported by exodrake walk without a tolerance: what the time "
+                     "stepping dissipates or adds"))
+    return out
+
+
 # ---------------------------------------------------------------------------
 # Assembling the report
 def resolved_configuration(config: ReportConfig, geometry, limits: Limits,
@@ -406,13 +538,15 @@ def resolved_configuration(config: ReportConfig, geometry, limits: Limits,
     settings = dataclasses.asdict(config)
     for key in ("geometry_file", "limits_file"):
         settings.pop(key)
-    hashed = {
+    # As summary.json will hold it (numpy to lists, floats to 12 digits), so that
+    # the hash can be recomputed from the file.
+    hashed = _clean({
         "report": settings,
         "geometry": dataclasses.asdict(geometry),
         "limits": dataclasses.asdict(limits),
         "stages": {name: _stage_configuration(s) for name, s in stage_summaries.items()
                    if s is not None},
-    }
+    })
     files = {"geometry_file": str(geometry_file.resolve()),
              "limits_file": str(limits_file.resolve())}
     return hashed, files
@@ -536,8 +670,9 @@ def _row_class(related) -> str:
     return "pass" if all(c.passed for c in related) else "fail"
 
 
-def paper_figures(figures: dict, walk_ran: bool) -> list:
-    """The paper's figures beside ours (module constants for the criteria)."""
+def paper_figures(figures: dict, walk_ran: bool, walk_explanation: str = "") -> list:
+    """The paper's figures beside ours (module constants for the criteria);
+    ``walk_explanation``: the walk's own account of any difference."""
     out = []
     h, l = figures.get("kinematics.step_height_m"), figures.get("kinematics.step_length_m")
     out.append(PaperFigure(
@@ -559,7 +694,8 @@ def paper_figures(figures: dict, walk_ran: bool) -> list:
         (f"{fmt(steps)} steps, {_mm(dist)}" if walk_ran else "walking not run"),
         None if dist is None or steps is None else bool(
             _within(dist / steps * PAPER["walk_steps"], PAPER["walk_distance_m"])),
-        "distance per 5 steps within 10 % (issue #4)", "walk: steps, distance_m"))
+        "distance per 5 steps within 10 % (issue #4)", "walk: steps, distance_m",
+        walk_explanation))
     for scenario, label in (("walk", "walking"), ("fixed", "frame fixed")):
         agree, text = _vertical_dominates(figures, scenario)
         if scenario == "walk" and not walk_ran:
@@ -599,23 +735,21 @@ def build_report(*, config: ReportConfig, geometry, limits: Limits, kin_summary:
     # Figures.
     figures = kinematics_figures(kin_summary)
     where = {}
-    dyn_table = walk_table = None
-    if dyn.folder is not None and (dyn.folder / "dynamics.csv").is_file():
-        dyn_table = pd.read_csv(dyn.folder / "dynamics.csv")
-        f, w = peaks_from_table(dyn_table, "fixed")
-        figures.update(f)
-        where.update(w)
-    if walk.folder is not None and (walk.folder / "walk.csv").is_file():
-        walk_table = pd.read_csv(walk.folder / "walk.csv")
-        f, w = peaks_from_table(walk_table, "walk")
+    if dyn.summary is not None:
+        f, w = dynamics_figures(dyn.summary, pd.read_csv(dyn.folder / "dynamics.csv"))
         figures.update(f)
         where.update(w)
     if walk.summary is not None:
-        for key, value in _numbers(walk.summary, "walk").items():
-            figures.setdefault(key, value)
+        f, w = walk_figures(walk.summary)
+        figures.update(f)
+        where.update(w)
 
     # Checks and limits.
     checks = kinematics_checks(kin_summary)
+    if dyn.summary is not None:
+        checks += dynamics_checks(dyn.summary)
+    if walk.summary is not None:
+        checks += walk_checks(walk.summary)
     limit_checks = check_limits(figures, limits)
     passed = all(c.passed for c in limit_checks) if limit_checks else None
     if passed is None:
@@ -637,7 +771,8 @@ def build_report(*, config: ReportConfig, geometry, limits: Limits, kin_summary:
     config_sha = html_report.config_hash(hashed)
     command = command_line(config, out_dir)
     prov = provenance(config_sha, command)
-    paper = paper_figures(figures, walk.summary is not None)
+    paper = paper_figures(figures, walk.summary is not None,
+                          (walk.summary or {}).get("paper", {}).get("explanation", ""))
 
     summary = {
         "patient_id": config.patient_id,
@@ -697,10 +832,32 @@ def dynamics_section(dyn: StageResult, figures: dict) -> Section:
                       "motor sizing.")
     if dyn.summary is None:
         return section
-    rows = [[k.split(".", 1)[1], v] for k, v in figures.items()
-            if k.startswith("fixed.peak_crank")]
-    section.tables.append(Table("Shaft", ["figure", "value"], rows))
-    section.plots = _svg_plots(dyn.folder)
+    peaks = dyn.summary["peaks"]
+    rows = [[label, peaks[key]["abs_value"], unit, peaks[key]["time_s"],
+             peaks[key]["crank_angle_deg_mod_360"]]
+            for label, key, unit in (("peak |shaft torque|", "crank_torque_Nm", "N m"),
+                                     ("peak |shaft power|", "crank_power_W", "W"))]
+    section.tables.append(Table("Shaft peaks", ["figure", "value", "unit", "at time [s]",
+                                                "at crank angle [deg, mod 360]"], rows))
+    sizing = dyn.summary["motor_sizing"]
+    section.tables.append(Table(
+        "Motor sizing (peaks over the run; RMS, means and work per cycle over the steady "
+        "revolutions; at the motor through the gear ratio and efficiency)",
+        ["figure", "value"], [[k, v] for k, v in sizing.items()]))
+    model = dyn.summary["patient_model"]
+    section.tables.append(Table(
+        f"Patient model: {model['anthropometry']} ({model['citation']})",
+        ["segment (each leg)", "mass [kg]", "carried by"],
+        [[name, seg["mass_kg"], seg["body"]] for name, seg in
+         model["segments_per_leg"].items()]))
+    motion = dyn.summary["motion"]
+    section.intro += (f" Motion: {motion['kind']}, {motion['samples']} samples over "
+                      f"{motion['duration_s']:.3f} s.")
+    section.plots = _svg_plots(dyn.folder, {
+        "torque_power.svg": "Shaft torque and power against crank angle",
+        "hip_forces.svg": "Hip force components against time, both legs (cf. the "
+                          "paper's Fig. 9, walking)",
+        "knee_forces.svg": "Knee force components against time, both legs (cf. Fig. 10)"})
     return section
 
 
@@ -739,6 +896,21 @@ def walk_section(walk: StageResult, figures: dict, config: ReportConfig) -> Sect
     rows = [[k.split(".", 1)[1], v] for k, v in figures.items() if k.startswith("walk.")
             and ".peak_F" not in k and ".peak_force_N." not in k]
     section.tables.append(Table("Walking figures", ["figure", "value"], rows))
-    section.plots = _svg_plots(walk.folder)
-    section.links = [("animation.html", "the walk, animated (opens offline)")]
+    section.plots = _svg_plots(walk.folder, {
+        "frame_travel.svg": "Frame travel",
+        "sole_com_position.svg": "Sole centre of mass, position (the paper's Fig. 7)",
+        "sole_com_velocity.svg": "Sole centre of mass, velocity (Fig. 8)",
+        "hip_forces.svg": "Hip force components (Fig. 9)",
+        "knee_forces.svg": "Knee force components (Fig. 10)"})
+    if (walk.folder / "animation.html").is_file():
+        section.links = [("animation.html", "the walk, animated: a Meshcat recording in "
+                                            "one self-contained file (opens offline)")]
+        section.intro += " The animation is in animation.html, beside this page."
+    else:
+        section.intro += " No animation was written."
+    timing = walk.summary.get("timing")
+    if timing:
+        section.tables.append(Table(
+            "Time stepping (wall clock; differs run to run, not a result)",
+            ["figure", "value"], [[k, v] for k, v in timing.items() if k != "note"]))
     return section

@@ -13,12 +13,10 @@ each report's pass or fail against the limits; ``DIR/sweep.csv`` holds the same
 table and ``DIR/summary.json`` lists the reports (``exodrake check`` accepts the
 sweep folder).  The folder is written atomically; progress goes to stderr.
 
-The index table is read from the per-mass reports (the full solves).  Mass
-linearity (issue #3: torque and every force affine in patient mass, frame fixed)
-is checked on it: the fixed-frame figures at every mass are compared with the
-straight line through the lightest and heaviest patients' solves; a peak of
-magnitudes is affine only while the peak stays at the same sample and sign, so
-the largest deviation is shown, not asserted.
+The index's frame-fixed figures come from the two-solve mass sweep of
+:func:`exodrake.dynamics.mass_sweep` (torque and every force are affine in patient
+mass, issue #3), the walking figures from the reports; the two-solve figures are
+compared with each report's direct solve and the agreement is shown.
 """
 
 import argparse
@@ -122,9 +120,14 @@ def add_arguments(parser) -> None:
 
 
 def run_from_args(args) -> int:
-    summary = run(masses=args.patient_masses, walk=args.walk,
-                  patient_height_m=args.patient_height, walk_steps=args.steps,
-                  limits_file=args.limits, geometry_file=args.geometry, out_dir=args.out)
+    base = report_pipeline.ReportConfig(
+        patient=PatientConfig(patient_height_m=args.patient_height), walk=args.walk,
+        walk_steps=args.steps, geometry_file=str(args.geometry), limits_file=str(args.limits))
+    try:
+        summary = run(masses=args.patient_masses, base=base, out_dir=args.out)
+    except report_pipeline.StageFailed as e:
+        print(f"exodrake sweep: error: {e}; nothing was written", file=sys.stderr)
+        return 1
     failed = [r for r, ok in zip(summary["reports"], summary["limits_passed"]) if ok is False]
     if failed:
         print(f"exodrake sweep: limits exceeded in {', '.join(failed)} "
@@ -137,19 +140,14 @@ def mass_folder(mass_kg: float) -> str:
     return f"{mass_kg:g}kg"
 
 
-def run(*, masses, walk: bool, out_dir, patient_height_m: float = 1.75,
-        walk_steps: int = report_pipeline.WALK_STEPS,
-        limits_file=report_pipeline.DEFAULT_LIMITS_FILE,
-        geometry_file=REFERENCE_GEOMETRY_FILE, progress_stream=None) -> dict:
-    """A report per mass into ``out_dir/<mass>kg``, then the index (module doc)."""
+def run(*, masses, base: report_pipeline.ReportConfig, out_dir, progress_stream=None) -> dict:
+    """A report per mass into ``out_dir/<mass>kg`` (``base`` with the patient's
+    mass replaced), then the index (module docstring).  Returns the sweep summary."""
     stream = progress_stream or sys.stderr
     if not masses:
         raise UsageError("--patient-masses: no mass given")
-    configs = [report_pipeline.ReportConfig(
-        patient=PatientConfig(patient_mass_kg=float(m), patient_height_m=patient_height_m),
-        walk=walk, walk_steps=walk_steps, geometry_file=str(geometry_file),
-        limits_file=str(limits_file)) for m in masses]
-    # Every input is checked by the first report before anything is renamed into place.
+    configs = [dataclasses.replace(base, patient=dataclasses.replace(
+        base.patient, patient_mass_kg=float(m))) for m in masses]
     summaries = []
     with atomic_output_dir(out_dir) as tmp:
         for k, config in enumerate(configs, start=1):
@@ -159,9 +157,12 @@ def run(*, masses, walk: bool, out_dir, patient_height_m: float = 1.75,
             summaries.append(report_pipeline.run(
                 config=config, out_dir=tmp / mass_folder(m), progress_stream=stream))
 
-        print(f"exodrake sweep: index of {len(configs)} reports", file=stream, flush=True)
-        table = sweep_table(masses, summaries)
-        linearity = mass_linearity(table)
+        # The fixed-frame index figures of every mass for about two solves.
+        print("exodrake sweep: two-solve mass sweep of the frame-fixed dynamics, and the "
+              "index", file=stream, flush=True)
+        affine = two_solve_fixed_figures(masses, base)
+        agreement = affine_vs_reports(affine, summaries)
+        table = sweep_table(masses, summaries, affine)
         write_csv(tmp / "sweep.csv", table)
         plots = []
         for name, fig in sweep_plots(table).items():
@@ -172,42 +173,69 @@ def run(*, masses, walk: bool, out_dir, patient_height_m: float = 1.75,
             "patient_masses_kg": [float(m) for m in masses],
             "reports": reports,
             "limits_passed": [s["limits"]["passed"] for s in summaries],
-            "walk": walk,
-            "mass_linearity_max_rel_deviation": linearity,
+            "walk": base.walk,
+            "two_solve_vs_reports_max_rel_difference": agreement,
+            "two_solve_tolerance": TWO_SOLVE_TOLERANCE,
             "table": {col: table[col].tolist() for col in table.columns},
         }
         write_json(tmp / "summary.json", summary)
         (tmp / "index.html").write_text(index_page(table, plots, reports, summaries,
-                                                   linearity, walk), encoding="utf-8")
+                                                   agreement, base.walk), encoding="utf-8")
     return summary
 
 
-def sweep_table(masses, summaries) -> pd.DataFrame:
-    """One row per mass: the index figures (NaN where a report lacks one)."""
+#: The two-solve peaks against each report's direct solve [-] (the dynamics' own
+#: tolerance for the sweep against the direct solve, mass_sweep_vs_direct).
+TWO_SOLVE_TOLERANCE = 1e-9
+
+
+def two_solve_fixed_figures(masses, base: report_pipeline.ReportConfig) -> dict:
+    """Frame-fixed index figures per mass from :func:`exodrake.dynamics.mass_sweep`
+    (exoskeleton alone and with a 1 kg patient, combined affinely; issue #3), for
+    the motion the reports use: figure -> list over masses."""
+    from exodrake import dynamics as dyn
+    from exodrake.anthropometry import human_segments_per_kg
+    from exodrake.geometry import load_geometry
+
+    leg = load_geometry(base.geometry_file)
+    model = dyn.build_dynamics_model(leg)
+    per_kg = human_segments_per_kg(base.patient.patient_height_m, base.patient.anthropometry,
+                                   leg)
+    profile = dyn.CrankProfile(base.crank_speed_rad_s, 0.0)
+    times, _ = profile.sample_times(base.dynamics_cycles, base.dynamics_samples_per_cycle)
+    results = dyn.mass_sweep(model, per_kg, profile.at(times), masses)
+    out = {"fixed.peak_crank_torque_Nm": [float(np.max(np.abs(r.crank_torque_Nm)))
+                                          for r in results],
+           "fixed.peak_crank_power_W": [float(np.max(np.abs(r.crank_power_W)))
+                                        for r in results]}
+    for joint in report_pipeline.HIP_KNEE:
+        out[f"fixed.peak_force_N.{joint}"] = [
+            float(np.max(np.hypot(*r.joint_force_W_N[joint].T))) for r in results]
+    return out
+
+
+def affine_vs_reports(affine: dict, summaries) -> dict:
+    """Largest relative difference of each two-solve figure from the reports' [-]."""
+    out = {}
+    for figure, values in affine.items():
+        direct = np.array([s["figures"][figure] for s in summaries], float)
+        out[figure] = float(np.max(np.abs(np.array(values) - direct) / np.abs(direct)))
+    return out
+
+
+def sweep_table(masses, summaries, affine: dict) -> pd.DataFrame:
+    """One row per mass: the frame-fixed index figures from the two-solve sweep,
+    the walking ones from the reports (NaN where a report lacks one)."""
     columns = {"patient_mass_kg": [float(m) for m in masses]}
     for figure, _, _ in INDEX_COLUMNS:
+        if figure in affine:
+            columns[figure] = list(affine[figure])
+            continue
         values = [s["figures"].get(figure) for s in summaries]
         if any(v is not None for v in values):
             columns[figure] = [math.nan if v is None else float(v) for v in values]
     columns["limits_passed"] = [s["limits"]["passed"] for s in summaries]
     return pd.DataFrame(columns)
-
-
-def mass_linearity(table: pd.DataFrame) -> dict:
-    """Largest deviation of each fixed-frame index figure from the line through
-    the lightest and heaviest masses, relative to the figure's largest value [-]."""
-    m = table["patient_mass_kg"].to_numpy()
-    out = {}
-    if m.size < 3:
-        return out
-    for column in table.columns:
-        if not column.startswith("fixed."):
-            continue
-        y = table[column].to_numpy(float)
-        line = y[0] + (y[-1] - y[0]) * (m - m[0]) / (m[-1] - m[0])
-        scale = float(np.nanmax(np.abs(y)))
-        out[column] = float(np.nanmax(np.abs(y - line)) / scale) if scale > 0 else 0.0
-    return out
 
 
 def sweep_plots(table: pd.DataFrame) -> dict:
@@ -225,31 +253,32 @@ def sweep_plots(table: pd.DataFrame) -> dict:
     return out
 
 
-def index_page(table, plots, reports, summaries, linearity, walk) -> str:
+def index_page(table, plots, reports, summaries, agreement, walk) -> str:
     titles = {f: (t, u) for f, t, u in INDEX_COLUMNS}
     header = ["patient mass [kg]"] + [f"{titles[c][0]} [{titles[c][1]}]" for c in
                                       table.columns if c in titles] + ["limits"]
     rows, classes = [], []
-    for i, row in table.iterrows():
+    for _, row in table.iterrows():
         passed = row["limits_passed"]
         rows.append([row["patient_mass_kg"]] + [None if not math.isfinite(row[c]) else
                                                 float(row[c]) for c in table.columns
                                                 if c in titles]
                     + ["no limit" if passed is None else ("pass" if passed else "FAIL")])
         classes.append("na" if passed is None else ("pass" if passed else "fail"))
-    notes = []
-    if linearity:
-        worst = max(linearity, key=linearity.get)
-        notes.append(
-            "Mass linearity, frame fixed: the largest deviation of a peak from the straight "
-            f"line through the lightest and heaviest patients is {linearity[worst]:.2e} of "
-            f"its largest value ({worst}); a peak of magnitudes stays affine in mass while "
-            "its sample and sign do not change.")
+    worst = max(agreement, key=agreement.get)
+    verdict = "agree" if agreement[worst] <= TWO_SOLVE_TOLERANCE else "DISAGREE"
+    notes = [
+        "The frame-fixed columns come from the two-solve mass sweep of exodrake.dynamics "
+        "(the exoskeleton alone and with a 1 kg patient, combined affinely: torque and every "
+        "force are affine in patient mass); the walking columns from each mass's report. "
+        f"Against the reports' direct solves the two-solve figures {verdict}: largest "
+        f"relative difference {agreement[worst]:.2e} ({worst}), tolerance "
+        f"{TWO_SOLVE_TOLERANCE:g}."]
     links = [(f"{r}/index.html", f"report for {s['patient_mass_kg']:g} kg")
              for r, s in zip(reports, summaries)]
     links += [("sweep.csv", "this table"), ("summary.json", "the sweep's summary")]
     return html_report.render_sweep_index(
         "exodrake sweep: peak loads against patient mass",
         f"{len(reports)} patient masses, {'with' if walk else 'without'} walking; every "
-        "row is a full report",
+        "mass also has its full report",
         Table("", header, rows, classes), plots, links, notes)

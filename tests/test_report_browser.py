@@ -1,0 +1,105 @@
+"""A generated report opens in headless Chromium with no network and no console
+error; the screenshot is kept.
+
+The report is the README's main job on a shorter run: a 75 kg patient with the
+frame fixed and walking (1 step, so the animation is written and linked), the
+dynamics over one revolution.  Chromium (Debian's ``chromium``, installed by
+tools/setup.sh) runs with networking features off and a fresh profile; its log
+(``--enable-logging=stderr --v=0``) is scanned for console messages of level
+warning or error from the page, and ``--dump-dom`` shows the page rendered.
+
+The screenshot stays in pytest's temporary folder; set EXODRAKE_KEEP_SCREENSHOT=1
+to copy it to reports/browser-test.png as well.  Without Chromium the test fails
+and says how to install it, unless EXODRAKE_NO_BROWSER=1 is set (CI never sets it).
+"""
+
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from exodrake.geometry import REPO_ROOT
+from exodrake.pipelines import report as report_pipeline
+
+CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome")
+FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--disable-extensions", "--disable-default-apps", "--mute-audio")
+TIMEOUT_S = 120
+#: Chromium's own log lines that say nothing about the page (no D-Bus in a
+#: container, no GPU process, ...): anything from a page is "CONSOLE" or "console".
+PAGE_MESSAGE = re.compile(r"CONSOLE|console|Uncaught|Refused to|net::ERR_", re.I)
+
+
+def chromium() -> str:
+    if os.environ.get("EXODRAKE_NO_BROWSER") == "1":
+        pytest.skip("EXODRAKE_NO_BROWSER=1: browser test skipped on request")
+    for name in CHROMIUM_NAMES:
+        path = shutil.which(name)
+        if path:
+            return path
+    pytest.fail("Chromium was not found (looked for " + ", ".join(CHROMIUM_NAMES) + "): "
+                "install Debian's chromium (`apt-get update && apt-get install -y chromium`, "
+                "or run tools/setup.sh), or set EXODRAKE_NO_BROWSER=1 to skip this test")
+
+
+def run_chromium(binary: str, profile: Path, *args) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("http_", "https_",
+                                                                     "HTTP_", "HTTPS_"))}
+    return subprocess.run(
+        [binary, *FLAGS, f"--user-data-dir={profile}", "--enable-logging=stderr", "--v=0",
+         *args], capture_output=True, text=True, timeout=TIMEOUT_S, env=env)
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("browser") / "report"
+    config = report_pipeline.ReportConfig(walk=True, walk_steps=1, dynamics_cycles=1,
+                                          dynamics_samples_per_cycle=36)
+    config.patient.patient_mass_kg = 75.0
+    config.patient_id = "browser <test> & \"quotes\""
+    report_pipeline.run(config=config, out_dir=out)
+    return out
+
+
+def test_report_renders_in_chromium_with_no_console_error(report_dir, tmp_path):
+    binary = chromium()
+    page = (report_dir / "index.html").resolve().as_uri()
+    screenshot = tmp_path / "report.png"
+    shot = run_chromium(binary, tmp_path / "profile-shot", f"--screenshot={screenshot}",
+                        "--window-size=1280,4000", "--hide-scrollbars", page)
+    assert shot.returncode == 0, shot.stderr[-2000:]
+    assert screenshot.is_file() and screenshot.stat().st_size > 20_000, \
+        "the screenshot is missing or blank"
+    dom = run_chromium(binary, tmp_path / "profile-dom", "--dump-dom", page)
+    assert dom.returncode == 0, dom.stderr[-2000:]
+
+    # The page rendered: its structure, the escaped id as text, the embedded plots.
+    html = dom.stdout
+    assert "<h2 id=\"summary\">Summary</h2>" in html
+    assert "browser &lt;test&gt; &amp; \"quotes\"" in html
+    assert len(re.findall(r'<img [^>]*src="data:image/svg\+xml;base64,', html)) >= 8
+    assert 'href="animation.html"' in html and (report_dir / "animation.html").is_file()
+
+    # No console message from the page, no blocked or failed load.
+    messages = [line for run in (shot, dom) for line in run.stderr.splitlines()
+                if PAGE_MESSAGE.search(line)]
+    assert not messages, "\n".join(messages)
+
+    if os.environ.get("EXODRAKE_KEEP_SCREENSHOT") == "1":
+        (REPO_ROOT / "reports").mkdir(exist_ok=True)
+        shutil.copy(screenshot, REPO_ROOT / "reports" / "browser-test.png")
+
+
+def test_the_console_scan_sees_a_page_error(tmp_path):
+    """The scan is not vacuous: a page that throws is reported."""
+    binary = chromium()
+    page = tmp_path / "bad.html"
+    page.write_text("<!DOCTYPE html><title>t</title><script>throw new Error('boom')"
+                    "</script><p>x</p>")
+    run = run_chromium(binary, tmp_path / "profile", "--dump-dom", page.as_uri())
+    assert [line for line in run.stderr.splitlines()
+            if PAGE_MESSAGE.search(line) and "boom" in line]
