@@ -380,8 +380,24 @@ class GeneralizedTerms:
 
 def body_motion(model: DynamicsModel, context, loop: LoopMotion) -> BodyMotion:
     """Poses, spatial velocities and accelerations of the bodies (Drake's)."""
+    return _drake_terms(model, context, loop, with_bodies=True)[0]
+
+
+def generalized_terms(model: DynamicsModel, context, loop: LoopMotion) -> GeneralizedTerms:
+    """(ID1)'s right side and the energies on ``context`` (its mass model)."""
+    return _drake_terms(model, context, loop, with_bodies=False)[1]
+
+
+def _drake_terms(model: DynamicsModel, context, loop: LoopMotion, *, with_bodies: bool):
+    """One pass over the samples (one state change each, so Drake's kinematics
+    caches serve every query): (BodyMotion or None, GeneralizedTerms)."""
+    from pydrake.multibody.tree import MultibodyForces
+
     plant = model.machine.plant
     n, nb = loop.q.shape[0], len(model.body_indices)
+    no_forces = MultibodyForces(plant)
+    rhs = np.zeros_like(loop.q)
+    ke, pe = np.zeros(n), np.zeros(n)
     R = np.zeros((n, nb, 3, 3))
     w, al, a = np.zeros((n, nb, 3)), np.zeros((n, nb, 3)), np.zeros((n, nb, 3))
     poses_port = plant.get_body_poses_output_port()
@@ -389,39 +405,27 @@ def body_motion(model: DynamicsModel, context, loop: LoopMotion) -> BodyMotion:
     idx = [int(b) for b in model.body_indices]
     for i in range(n):
         plant.SetPositionsAndVelocities(context, np.concatenate([loop.q[i], loop.v[i]]))
-        A = plant.CalcSpatialAccelerationsFromVdot(context, loop.vdot[i])
-        X = poses_port.Eval(context)
-        Vb = vel_port.Eval(context)
-        for k, bi in enumerate(idx):
-            R[i, k] = X[bi].rotation().matrix()
-            w[i, k] = Vb[bi].rotational()
-            al[i, k] = A[bi].rotational()
-            a[i, k] = A[bi].translational()
-    return BodyMotion(R, w, al, a)
-
-
-def generalized_terms(model: DynamicsModel, context, loop: LoopMotion) -> GeneralizedTerms:
-    """(ID1)'s right side and the energies on ``context`` (its mass model)."""
-    from pydrake.multibody.tree import MultibodyForces
-
-    plant = model.machine.plant
-    n = loop.q.shape[0]
-    no_forces = MultibodyForces(plant)
-    rhs = np.zeros_like(loop.q)
-    ke, pe = np.zeros(n), np.zeros(n)
-    for i in range(n):
-        plant.SetPositionsAndVelocities(context, np.concatenate([loop.q[i], loop.v[i]]))
         rhs[i] = (plant.CalcInverseDynamics(context, loop.vdot[i], no_forces)
                   - plant.CalcGravityGeneralizedForces(context))
         ke[i] = plant.CalcKineticEnergy(context)
         pe[i] = plant.CalcPotentialEnergy(context)
-    mass = np.zeros(len(model.body_indices))
-    first = np.zeros((mass.size, 3))
+        if with_bodies:
+            A = plant.CalcSpatialAccelerationsFromVdot(context, loop.vdot[i])
+            X = poses_port.Eval(context)
+            Vb = vel_port.Eval(context)
+            for k, bi in enumerate(idx):
+                R[i, k] = X[bi].rotation().matrix()
+                w[i, k] = Vb[bi].rotational()
+                al[i, k] = A[bi].rotational()
+                a[i, k] = A[bi].translational()
+    mass = np.zeros(nb)
+    first = np.zeros((nb, 3))
     for k, bi in enumerate(model.body_indices):
         M_BBo_B = plant.get_body(bi).CalcSpatialInertiaInBodyFrame(context)
         mass[k] = M_BBo_B.get_mass()
         first[k] = mass[k] * np.asarray(M_BBo_B.get_com())
-    return GeneralizedTerms(rhs, ke, pe, mass, first)
+    bodies = BodyMotion(R, w, al, a) if with_bodies else None
+    return bodies, GeneralizedTerms(rhs, ke, pe, mass, first)
 
 
 # ---------------------------------------------------------------------------
@@ -510,8 +514,8 @@ def inverse_dynamics(model: DynamicsModel, context, motion: CrankMotion,
     ``loop`` to reuse kinematics already solved for the same motion."""
     if loop is None:
         loop = solve_loop_motion(model, context, motion)
-    bodies = body_motion(model, context, loop)
-    return _solve_forces(model, loop, bodies, generalized_terms(model, context, loop), motion)
+    bodies, terms = _drake_terms(model, context, loop, with_bodies=True)
+    return _solve_forces(model, loop, bodies, terms, motion)
 
 
 def combine_affine(exo: InverseDynamicsResult, exo_plus_1kg: InverseDynamicsResult,
@@ -545,8 +549,8 @@ def mass_sweep(model: DynamicsModel, per_kg_segments: dict[str, MassProperties],
     ctx_exo = mass_context(model, None)
     ctx_1kg = mass_context(model, per_kg_segments)
     loop = solve_loop_motion(model, ctx_exo, motion)
-    bodies = body_motion(model, ctx_exo, loop)
-    exo = _solve_forces(model, loop, bodies, generalized_terms(model, ctx_exo, loop), motion)
+    bodies, terms_exo = _drake_terms(model, ctx_exo, loop, with_bodies=True)
+    exo = _solve_forces(model, loop, bodies, terms_exo, motion)
     one = _solve_forces(model, loop, bodies, generalized_terms(model, ctx_1kg, loop), motion)
     return [combine_affine(exo, one, m) for m in np.atleast_1d(patient_masses_kg)]
 
