@@ -82,19 +82,24 @@ patient_height_m = _ranged_float("--patient-height", 1.2, 2.1, unit="m")
 crank_speed_rad_s = _ranged_float("--crank-speed", 0.0, 20.0, lo_open=True, unit="rad/s")
 
 
-def get_argument_parser() -> argparse.ArgumentParser:
+def get_argument_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; only ``command``'s module is imported (all of them if None), so
+    one command's start-up does not pay for, or depend on, every other pipeline."""
     parser = _Parser(prog="exodrake", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, (module, help_text) in COMMANDS.items():
-        mod = importlib.import_module(f"exodrake.pipelines.{module}")
         p = sub.add_parser(name, help=help_text, description=help_text)
-        mod.add_arguments(p)
-        p.set_defaults(_module=mod)
+        if command is None or name == command:
+            mod = importlib.import_module(f"exodrake.pipelines.{module}")
+            mod.add_arguments(p)
+            p.set_defaults(_module=mod)
     return parser
 
 
 def main(argv=None) -> int:
-    parser = get_argument_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    parser = get_argument_parser(command if command in COMMANDS else None)
     args = parser.parse_args(argv)
     try:
         return int(args._module.run_from_args(args) or 0)
