@@ -218,13 +218,12 @@ class Progress:
               file=self.stream or sys.stderr, flush=True)
 
 
-def run(*, config: ReportConfig, out_dir: str | Path, progress_stream=None,
-        dynamics_module=None, walk_module=None) -> dict:
+def run(*, config: ReportConfig, out_dir: str | Path, progress_stream=None) -> dict:
     """Run the stages for ``config`` and write the report folder ``out_dir``.
 
-    ``dynamics_module`` / ``walk_module`` override the stage modules (default:
-    :mod:`exodrake.pipelines.dynamics`, :mod:`exodrake.pipelines.walk`).
-    Returns the report summary (as written to ``summary.json``)."""
+    Returns the report summary (as written to ``summary.json``).  Raises
+    :class:`UsageError` on bad input and :class:`StageFailed` if a stage cannot
+    produce its results; nothing is written then."""
     out_dir = Path(out_dir)
     # Validate every input before anything is created on disk.
     validate_patient(config.patient)
@@ -248,13 +247,13 @@ def run(*, config: ReportConfig, out_dir: str | Path, progress_stream=None,
 
         # Stage 2: inverse dynamics, frame fixed.
         progress.start("dynamics (frame fixed)")
-        dyn = run_dynamics_stage(config, tmp / "dynamics", dynamics_module, progress_stream)
+        dyn = run_dynamics_stage(config, tmp / "dynamics", progress_stream)
         progress.done(dyn.status)
 
         # Stage 3: walking on the floor.
         if config.walk:
             progress.start(f"walking ({config.walk_steps} steps)")
-            walk = run_walk_stage(config, tmp / "walk", walk_module, progress_stream)
+            walk = run_walk_stage(config, tmp / "walk", progress_stream)
             progress.done(walk.status)
         else:
             walk = StageResult("not run: --no-walk", None, None)
@@ -281,32 +280,22 @@ class StageFailed(RuntimeError):
 
 @dataclasses.dataclass
 class StageResult:
-    status: str  # "done" or why not ("not run: ...", "unavailable: ...")
+    status: str  # "done", or "not run: --no-walk"
     summary: dict | None  # the stage's summary.json
     folder: Path | None  # where it wrote
 
 
-def _stage_module(name: str, override):
-    """The stage's pipeline module, or the reason it cannot be imported."""
-    if override is not None:
-        return override, ""
-    try:
-        return importlib.import_module(f"exodrake.pipelines.{name}"), ""
-    except ImportError as e:
-        return None, f"unavailable: exodrake.pipelines.{name} cannot be imported ({e})"
+def run_dynamics_stage(config: ReportConfig, folder: Path, progress_stream=None
+                       ) -> StageResult:
+    """``exodrake dynamics`` for the report's patient, into ``folder``."""
+    from exodrake.pipelines import dynamics
 
-
-def run_dynamics_stage(config: ReportConfig, folder: Path, module=None,
-                       progress_stream=None) -> StageResult:
-    module, reason = _stage_module("dynamics", module)
-    if module is None:
-        return StageResult(reason, None, None)
     stream = progress_stream or sys.stderr
 
     def progress(message):
         print(f"exodrake report:       dynamics: {message}", file=stream, flush=True)
 
-    result = module.run(
+    result = dynamics.run(
         patient_mass_kg=config.patient.patient_mass_kg,
         patient_height_m=config.patient.patient_height_m,
         anthropometry=config.patient.anthropometry,
@@ -316,11 +305,10 @@ def run_dynamics_stage(config: ReportConfig, folder: Path, module=None,
     return StageResult("done", result.summary, folder)
 
 
-def run_walk_stage(config: ReportConfig, folder: Path, module=None,
-                   progress_stream=None) -> StageResult:
-    module, reason = _stage_module("walk", module)
-    if module is None:
-        return StageResult(reason, None, None)
+def run_walk_stage(config: ReportConfig, folder: Path, progress_stream=None) -> StageResult:
+    """``exodrake walk`` for the report's patient, into ``folder``."""
+    from exodrake.pipelines import walk
+
     stream = progress_stream or sys.stderr
 
     def progress(t_s, duration_s):
@@ -330,7 +318,7 @@ def run_walk_stage(config: ReportConfig, folder: Path, module=None,
     from exodrake.simulation import WalkDiverged
 
     try:
-        summary = module.run(
+        summary = walk.run(
             patient=config.patient, geometry=config.geometry_file, steps=config.walk_steps,
             crank_speed_rad_s=config.crank_speed_rad_s, out_dir=folder, progress=progress)
     except WalkDiverged as e:
@@ -818,9 +806,7 @@ def build_report(*, config: ReportConfig, geometry, limits: Limits, kin_summary:
         verdict=verdict, verdict_passed=passed,
         limit_checks=limit_table(limit_checks) if limit_checks else None,
         limits_basis=f"{limits.basis} (file {files['limits_file']})",
-        warnings=list(warnings) + [f"{name}: {status}" for name, status in
-                                   (("dynamics", dyn.status), ("walking", walk.status))
-                                   if status.startswith("unavailable")],
+        warnings=list(warnings),
         config_text=json.dumps({**hashed, "files": files}, indent=2, sort_keys=True),
         sections=sections, checks=checks, paper=paper, provenance=prov, files=[])
     return summary, data
