@@ -98,9 +98,11 @@ class DynamicsScenario:
     efficiency: float = 1.0  # transmission efficiency [-]
     geometry_file: str = str(REFERENCE_GEOMETRY_FILE)
     # SAP time step as the crank rotation per step: the simulation's lag behind the
-    # prescribed crank is about one step, so its force error scales with omega dt;
-    # 1e-3 rad is dt = 2.5e-4 s at 4 rad/s (exodrake.dynamics.SIMULATION_TIME_STEP_S).
-    simulation_crank_step_rad: float = 1e-3  # [rad]
+    # prescribed crank is about one step, so its force error scales with omega dt.
+    # Measured on the reference geometry, 75 kg, 8 rad/s: worst joint error 1.15 %
+    # of peak at 1e-3 rad per step, 0.58 % at 5e-4 rad (first order in dt), against
+    # the 1 % tolerance; 5e-4 rad is dt = 1.25e-4 s at 4 rad/s.
+    simulation_crank_step_rad: float = 5e-4  # [rad]
     simulation_kp_Nm_rad: float = dyn.SIMULATION_PD_GAINS[0]  # crank PD [N m/rad]
     simulation_kd_Nm_s_rad: float = dyn.SIMULATION_PD_GAINS[1]  # crank PD [N m s/rad]
 
