@@ -32,7 +32,8 @@
 #   the shaft is held to it (a conservative choice: brushless motors tolerate short
 #   overloads, which this limit does not rely on).
 # Contact pressure: the sole's rubber pad (the compliant hydroelastic layer of the
-#   model, modulus 5 MPa).  A solid, unreinforced 60 Shore A rubber pad is commonly
+#   model: Shore A 50 outsole rubber, E = 2.5 MPa, hydroelastic modulus 1 MPa;
+#   exodrake.model.SOLE_CONTACT).  A solid, unreinforced 60 Shore A rubber pad is commonly
 #   worked at about 1 MPa average compressive stress; the peak of the hydroelastic
 #   pressure field is held to 1.0 MPa (assumed; use the pad supplier's figure).
 basis: >-

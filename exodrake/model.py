@@ -77,12 +77,49 @@ CLOSURES = ("ball", "bushing", "none")
 FRAME_TUBE_KG_PER_M = 2700.0 * (0.040 ** 2 - 0.034 ** 2)
 MOTOR_GEARBOX_KG = 1.5
 
-#: Sole contact defaults (compliant hydroelastic rubber pad on the sole plate);
-#: exodrake.simulation documents and may override them.
-SOLE_HYDROELASTIC_MODULUS_PA = 5.0e6
-SOLE_HUNT_CROSSLEY_DISSIPATION_S_M = 3.0
-SOLE_MU_STATIC = 0.9
-SOLE_MU_DYNAMIC = 0.8
+# Sole contact: a compliant hydroelastic rubber pad on the sole plate.  The
+# numbered sources [1]-[5] are listed in exodrake/simulation.py's docstring.
+@dataclasses.dataclass(frozen=True)
+class SoleContactValue:
+    value: float
+    unit: str
+    source: str
+
+
+#: The one table of sole contact constants, each with where it comes from.
+SOLE_CONTACT = {
+    "hydroelastic_modulus_Pa": SoleContactValue(
+        1.0e6, "Pa",
+        "A 15 mm pad of soft outsole rubber, Shore A 50, whose Young's modulus is "
+        "E = 2.5 MPa by Gent's relation [1]. Drake's compliant box has p = E_h e with "
+        "e = depth / (h/2) [5]; a pad of thickness t compressed by d carries "
+        "p = E d / t, so for our h = 12 mm box E_h = E (h/2) / t = 2.5 MPa x 6/15 "
+        "= 1.0e6 Pa (full-sole stiffness E_h A / (h/2) = 4.3e6 N/m, 0.15 mm "
+        "static sink). A stiffer 6 mm Shore A 65 pad (E_h = 5e6 Pa) was tried: its "
+        "flat-foot slap is not resolved in time (the peak knee force still rose 5 % "
+        "per halving of dt at 0.125 ms), while at 1e6 Pa the peaks converge "
+        "(analyses/walk_timestep_study.json)."),
+    "hunt_crossley_dissipation_s_m": SoleContactValue(
+        2.5, "s/m",
+        "Hunt-Crossley d = 3 (1 - e) / (2 v) [2] for a coefficient of restitution "
+        "e = 0.5 of a rubber sole at a foot-strike speed v = 0.3 m/s (the foot's "
+        "landing speed in this machine is 0.1-0.3 m/s). Used by the 'lagged' and "
+        "'similar' approximations."),
+    "relaxation_time_s": SoleContactValue(
+        0.01, "s",
+        "SAP's linear (Kelvin-Voigt) dissipation c = tau k; tau = 10 ms damps the "
+        "sole's normal mode (k = E_h A / (h/2) = 4.3e6 N/m under ~85 kg, period "
+        "28 ms) at about a quarter of critical. Used by the 'sap' approximation "
+        "only (not the default)."),
+    "mu_static": SoleContactValue(1.0, "-", "rubber on dry concrete, static [3]"),
+    "mu_dynamic": SoleContactValue(0.8, "-", "rubber on dry concrete, kinetic [3]"),
+}
+
+#: What the SDF's sole collision carries (a walk may override them per run).
+SOLE_HYDROELASTIC_MODULUS_PA = SOLE_CONTACT["hydroelastic_modulus_Pa"].value
+SOLE_HUNT_CROSSLEY_DISSIPATION_S_M = SOLE_CONTACT["hunt_crossley_dissipation_s_m"].value
+SOLE_MU_STATIC = SOLE_CONTACT["mu_static"].value
+SOLE_MU_DYNAMIC = SOLE_CONTACT["mu_dynamic"].value
 #: Bushing closures: translational stiffness and damping; rotation about the hinge
 #: axis is free.  A bushing is an explicit force element in discrete mode, so the
 #: time step must stay below ~2 / sqrt(k / m) of the lightest link it joins (the

@@ -104,6 +104,7 @@ from exodrake.anthropometry import (PatientConfig, anthropometric_table, human_s
 from exodrake.geometry import LegGeometry
 from exodrake.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, SOLE_WIDTH_M,
                                       MassProperties, link_local_points, sole_pose)
+from exodrake import model as _model
 from exodrake.model import LEGS, LOOP_JOINTS, Machine, add_machine, build_plant, \
     LoopKinematics
 
@@ -124,41 +125,10 @@ BUSHING_GAP_LIMIT_M = 0.05
 SETTLE_TIME_S = 0.3
 
 
-@dataclasses.dataclass(frozen=True)
-class SoleContactValue:
-    value: float
-    unit: str
-    source: str
-
-
-#: The one table of sole contact constants, each with where it comes from.
-SOLE_CONTACT = {
-    "hydroelastic_modulus_Pa": SoleContactValue(
-        1.0e6, "Pa",
-        "A 15 mm pad of soft outsole rubber, Shore A 50, whose Young's modulus is "
-        "E = 2.5 MPa by Gent's relation [1]. Drake's compliant box has p = E_h e with "
-        "e = depth / (h/2) [5]; a pad of thickness t compressed by d carries "
-        "p = E d / t, so for our h = 12 mm box E_h = E (h/2) / t = 2.5 MPa x 6/15 "
-        "= 1.0e6 Pa (full-sole stiffness E_h A / (h/2) = 4.3e6 N/m, 0.15 mm "
-        "static sink). A stiffer 6 mm Shore A 65 pad (E_h = 5e6 Pa) was tried: its "
-        "flat-foot slap is not resolved in time (the peak knee force still rose 5 % "
-        "per halving of dt at 0.125 ms), while at 1e6 Pa the peaks converge "
-        "(analyses/walk_timestep_study.json)."),
-    "hunt_crossley_dissipation_s_m": SoleContactValue(
-        2.5, "s/m",
-        "Hunt-Crossley d = 3 (1 - e) / (2 v) [2] for a coefficient of restitution "
-        "e = 0.5 of a rubber sole at a foot-strike speed v = 0.3 m/s (the foot's "
-        "landing speed in this machine is 0.1-0.3 m/s). Used by the 'lagged' and "
-        "'similar' approximations."),
-    "relaxation_time_s": SoleContactValue(
-        0.01, "s",
-        "SAP's linear (Kelvin-Voigt) dissipation c = tau k; tau = 10 ms damps the "
-        "sole's normal mode (k = E_h A / (h/2) = 4.3e6 N/m under ~85 kg, period "
-        "28 ms) at about a quarter of critical. Used by the 'sap' approximation "
-        "only (not the default)."),
-    "mu_static": SoleContactValue(1.0, "-", "rubber on dry concrete, static [3]"),
-    "mu_dynamic": SoleContactValue(0.8, "-", "rubber on dry concrete, kinetic [3]"),
-}
+# The sole contact constants live with the model that carries them into the SDF;
+# re-exported here because the walk is what uses them.
+SoleContactValue = _model.SoleContactValue
+SOLE_CONTACT = _model.SOLE_CONTACT
 
 APPROXIMATIONS = ("sap", "lagged", "similar")
 CLOSURES = ("ball", "bushing")
