@@ -33,14 +33,15 @@
 #   overloads, which this limit does not rely on).
 # Contact pressure: the sole's rubber pad (the compliant hydroelastic layer of the
 #   model: Shore A 50 outsole rubber, E = 2.5 MPa, hydroelastic modulus 1 MPa;
-#   exodrake.model.SOLE_CONTACT).  A solid, unreinforced 60 Shore A rubber pad is commonly
-#   worked at about 1 MPa average compressive stress; the peak of the hydroelastic
-#   pressure field is held to 1.0 MPa (assumed; use the pad supplier's figure).
+#   exodrake.model.SOLE_CONTACT).  Solid, unreinforced pads of such soft rubber are
+#   commonly worked at about 1 MPa average compressive stress; the peak of the
+#   hydroelastic pressure field is held to 1.0 MPa (assumed; use the pad supplier's
+#   figure).
 basis: >-
   Example design allowables for assumed components (analyses/limits.yaml):
   pin joints on two 608 ball bearings each (C0 1.37 kN, static safety factor 2),
   shaft on two 6005 bearings (C0 6.55 kN, s0 2), a 52 mm planetary gearhead
-  (45 N m intermittent), a 100 W motor, a 60 Shore A rubber sole pad (1 MPa).
+  (45 N m intermittent), a 100 W motor, a soft (Shore A 50) rubber sole pad (1 MPa).
 joint_peak_force_N:
   shaft_A: 6550.0
   B: 1370.0

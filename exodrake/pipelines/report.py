@@ -25,17 +25,20 @@ mass>/``) only when everything is written.  Progress goes to stderr.
 
 Figures (names in ``summary.json["figures"]``; peaks are of the magnitude)
 --------------------------------------------------------------------------
-``kinematics.<field>``: gait figures of the foot path, frame fixed;
-``fixed.peak_crank_torque_Nm``, ``fixed.peak_crank_power_W``,
-``fixed.peak_force_N.<joint>`` (every joint, resultant), ``fixed.peak_Fx_N.<joint>``,
-``fixed.peak_Fz_N.<joint>``: from ``dynamics.csv``; ``fixed.<motor sizing field>``
-from the dynamics summary; ``walk.*`` likewise from the walk.
+``kinematics.<field>``: gait figures of the foot path, frame fixed
+(:data:`KINEMATICS_FIGURES`).  ``fixed.*``, from ``exodrake dynamics``:
+``peak_crank_torque_Nm``, ``peak_crank_power_W`` and ``peak_force_N.<joint>``
+(resultant, every joint) from its summary's peaks; ``peak_Fx_N.<joint>``,
+``peak_Fz_N.<joint>`` (world components) from ``dynamics.csv``;
+``motor_sizing.<field>``; the moving masses.  ``walk.*``, from ``exodrake walk``:
+every number of its summary except inputs and timings (:data:`WALK_NOT_FIGURES`),
+with ``peak_force_N``, ``peak_Fx_N``, ``peak_Fz_N`` of the hips and knees.  The
+limits (:mod:`exodrake.limits`) and the nightly baselines refer to these names.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import importlib.metadata
 import json
 import math
