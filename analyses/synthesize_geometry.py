@@ -9,7 +9,9 @@ sample counts, single-process optimizers.  Writes analyses/reference_geometry.ya
 Targets (issue #2; the paper's section 3; shared/reference/anthropometrics.md):
     foot M: vertical extent 50 mm, horizontal extent 150 mm, lower stroke flat
         (vertical deviation <= 5 mm over >= 40 % of the cycle), a clean ovoid
-        (no back-and-forth hook: metrics.path_reversal_m = 0), moving backwards
+        (no back-and-forth hook: metrics.path_reversal_m = 0) whose lower stroke
+        is travelled backwards on the floor (metrics.ground_stroke_m >= 147 mm,
+        so walking can cover the paper's 300 mm a revolution), moving backwards
         (-x) in stance so that the machine walks forwards (+x) for a positive
         crank rate;
     thigh F-L 0.40-0.45 m, shank L-M 0.40-0.47 m;
@@ -48,8 +50,8 @@ from scipy.optimize import differential_evolution, least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from exodrake.geometry import (  # noqa: E402
-    DYAD_NAMES, REFERENCE_GEOMETRY_FILE, Branches, LegGeometry, LinkLengths, LinkProfile,
-    LocalPoint, Pivots, Point2, TernaryPoints, geometry_to_yaml, validate_geometry)
+    DYAD_NAMES, REFERENCE_GEOMETRY_FILE, LegGeometry, geometry_from_configuration,
+    geometry_to_yaml, local_coordinates, side_of, validate_geometry)
 from exodrake.kinematics import (  # noqa: E402
     AssemblyError, _body_point, _u, _uperp, crank_samples, solve_dyad, solve_leg)
 from exodrake.metrics import gait_metrics  # noqa: E402
@@ -92,33 +94,10 @@ def _down(angle):
     return np.array([math.sin(angle), -math.cos(angle)])
 
 
-def _local(p, origin, toward):
-    """Coordinates (u, v) of p in the frame at origin with u along origin->toward."""
-    e = (toward - origin) / np.linalg.norm(toward - origin)
-    d = p - origin
-    return LocalPoint(float(d @ e), float(e[0] * d[1] - e[1] * d[0]))
-
-
-def _side(p1, p2, q):
-    d, r = p2 - p1, q - p1
-    return 1 if d[0] * r[1] - d[1] * r[0] > 0 else -1
-
-
 def geometry_from_reference(E, F, ab, C, D, G, H, I, J, K, L, M) -> LegGeometry:
     """The geometry whose configuration at phi1 = 0 has these joint positions [m]."""
-    B = np.array([ab, 0.0])
-    n = np.linalg.norm
-    return LegGeometry(
-        pivots=Pivots(A=Point2(0.0, 0.0), E=Point2(*map(float, E)), F=Point2(*map(float, F))),
-        lengths=LinkLengths(AB_m=float(ab), BC_m=float(n(C - B)), CE_m=float(n(C - E)),
-                            DG_m=float(n(G - D)), FG_m=float(n(G - F)), FI_m=float(n(I - F)),
-                            HI_m=float(n(I - H)), JK_m=float(n(K - J)), LK_m=float(n(K - L))),
-        points=TernaryPoints(D_on_BC=_local(D, B, C), H_on_DG=_local(H, D, G),
-                             L_on_FG=_local(L, F, G), J_on_FI=_local(J, F, I),
-                             M_on_LK=_local(M, L, K)),
-        branches=Branches(ECB=_side(B, E, C), DGF=_side(F, D, G), FIH=_side(F, H, I),
-                          JKL=_side(J, L, K)),
-        profile=LinkProfile())
+    return geometry_from_configuration(float(ab), E=E, F=F, C=C, D=D, G=G, H=H, I=I, J=J,
+                                       K=K, L=L, M=M)
 
 
 def _failure_penalty(crank_angle_rad):
@@ -153,11 +132,11 @@ def _solve_hip(y):
     zero = np.zeros((n, 2))
     B, VB = ab * _u(PHI), ab * _uperp(PHI)
     bc, ce, dg, fg = (np.linalg.norm(v) for v in (C - B0, C - E, G - D, G - F))
-    Dl, Ll = _local(D, B0, C).array(), _local(L, F, G).array()
+    Dl, Ll = local_coordinates(D, B0, C).array(), local_coordinates(L, F, G).array()
     E_, F_ = np.tile(E, (n, 1)), np.tile(F, (n, 1))
-    o = solve_dyad(B, VB, zero, bc, E_, zero, zero, ce, _side(B0, E, C), "ECB", PHI)
+    o = solve_dyad(B, VB, zero, bc, E_, zero, zero, ce, side_of(B0, E, C), "ECB", PHI)
     Dp, VD, _ = _body_point(B, VB, zero, o[0], o[2], o[4], Dl)
-    o2 = solve_dyad(F_, zero, zero, fg, Dp, VD, zero, dg, _side(F, D, G), "DGF", PHI)
+    o2 = solve_dyad(F_, zero, zero, fg, Dp, VD, zero, dg, side_of(F, D, G), "DGF", PHI)
     Lp, _, _ = _body_point(F_, zero, zero, o2[0], o2[2], o2[4], Ll)
     d = Lp - F_
     psi = np.unwrap(o2[1] - o2[0])  # link 4 relative to the thigh, phi4 - phi5 [rad]
@@ -225,7 +204,7 @@ def metric_residuals(geometry: LegGeometry) -> np.ndarray:
     try:
         kin = solve_leg(geometry, PHI)
     except AssemblyError as e:
-        return np.full(13, _failure_penalty(e.crank_angle_rad) * (4 - DYAD_NAMES.index(e.dyad)))
+        return np.full(14, _failure_penalty(e.crank_angle_rad) * (4 - DYAD_NAMES.index(e.dyad)))
     m = gait_metrics(kin)
     hinge = lambda v: max(0.0, v)  # noqa: E731
     thigh = np.linalg.norm(kin.p_AoP_W["L"][0] - kin.p_AoP_W["F"][0])
@@ -244,6 +223,8 @@ def metric_residuals(geometry: LegGeometry) -> np.ndarray:
         (thigh - THIGH_M) / 0.01,
         (shank - SHANK_M) / 0.01,
         m.path_reversal_m / 0.001,  # a clean ovoid: no back-and-forth hook
+        # the whole stroke is travelled backwards on the floor (walking distance)
+        hinge(0.147 - m.ground_stroke_m) / 0.001,
     ])
 
 
@@ -297,7 +278,8 @@ def main(argv=None) -> int:
         f"({m.min_transmission_dyad}),\n"
         f"hip range {m.hip_range_deg:.1f} deg, knee range {m.knee_range_deg:.1f} deg "
         f"(min {m.knee_min_deg:.1f} deg, max in stance {m.stance_knee_max_deg:.1f} deg),\n"
-        f"path reversal {m.path_reversal_m * 1e3:.2f} mm (0 for a clean ovoid).")
+        f"path reversal {m.path_reversal_m * 1e3:.2f} mm (0 for a clean ovoid), "
+        f"ground stroke {m.ground_stroke_m * 1e3:.1f} mm.")
     args.out.write_text(geometry_to_yaml(g, header))
     print(header)
     print(f"wrote {args.out}")

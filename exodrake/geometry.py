@@ -283,3 +283,49 @@ def geometry_to_vector(g: LegGeometry) -> np.ndarray:
 DESIGN_VECTOR_NAMES = (
     "E_x", "E_z", "F_x", "F_z", "AB", "BC", "CE", "DG", "FG", "FI", "HI", "JK", "LK",
     "D_u", "D_v", "H_u", "H_v", "L_u", "L_v", "J_u", "J_v", "M_u", "M_v")
+
+
+def local_coordinates(p, origin, toward) -> LocalPoint:
+    """Link coordinates (u, v) [m] of point p in the frame at ``origin`` whose u axis
+    points at ``toward`` (v 90 deg counter-clockwise of u), all in the x-z plane."""
+    origin = np.asarray(origin, float)
+    e = (np.asarray(toward, float) - origin)
+    e = e / np.linalg.norm(e)
+    d = np.asarray(p, float) - origin
+    return LocalPoint(float(d @ e), float(e[0] * d[1] - e[1] * d[0]))
+
+
+def side_of(p1, p2, q) -> int:
+    """+1 if q is left of the directed line p1->p2 (x-z plane), else -1 (a branch)."""
+    d = np.asarray(p2, float) - np.asarray(p1, float)
+    r = np.asarray(q, float) - np.asarray(p1, float)
+    return 1 if d[0] * r[1] - d[1] * r[0] > 0 else -1
+
+
+def geometry_from_configuration(AB_m: float, *, E, F, C, D, G, H, I, J, K, L, M,
+                                profile: LinkProfile | None = None) -> LegGeometry:
+    """The geometry whose assembly at crank angle phi1 = 0 puts the joint points at
+    these world positions (x, z) [m]: every length, ternary point and branch
+    follows, so the leg assembles at phi1 = 0 by construction.  Used by the
+    synthesis (analyses/synthesize_geometry.py) and by tests to build legs."""
+    B = np.array([AB_m, 0.0])
+    P = {k: np.asarray(v, float) for k, v in dict(E=E, F=F, C=C, D=D, G=G, H=H, I=I, J=J,
+                                                   K=K, L=L, M=M).items()}
+
+    def n(a, b):
+        return float(np.linalg.norm((B if a == "B" else P[a]) - (B if b == "B" else P[b])))
+
+    return LegGeometry(
+        pivots=Pivots(A=Point2(0.0, 0.0), E=Point2(*map(float, P["E"])),
+                      F=Point2(*map(float, P["F"]))),
+        lengths=LinkLengths(AB_m=float(AB_m), BC_m=n("C", "B"), CE_m=n("C", "E"),
+                            DG_m=n("G", "D"), FG_m=n("G", "F"), FI_m=n("I", "F"),
+                            HI_m=n("I", "H"), JK_m=n("K", "J"), LK_m=n("K", "L")),
+        points=TernaryPoints(D_on_BC=local_coordinates(P["D"], B, P["C"]),
+                             H_on_DG=local_coordinates(P["H"], P["D"], P["G"]),
+                             L_on_FG=local_coordinates(P["L"], P["F"], P["G"]),
+                             J_on_FI=local_coordinates(P["J"], P["F"], P["I"]),
+                             M_on_LK=local_coordinates(P["M"], P["L"], P["K"])),
+        branches=Branches(ECB=side_of(B, P["E"], P["C"]), DGF=side_of(P["F"], P["D"], P["G"]),
+                          FIH=side_of(P["F"], P["H"], P["I"]), JKL=side_of(P["J"], P["L"], P["K"])),
+        profile=profile if profile is not None else LinkProfile())

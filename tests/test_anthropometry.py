@@ -12,46 +12,20 @@ from pydrake.common.yaml import yaml_load_typed
 from exodrake.anthropometry import (
     ANTHROPOMETRIC_TABLES, PatientConfig, exoskeleton_segment_lengths_m, fit_warnings,
     human_segments, human_segments_per_kg, validate_patient)
-from exodrake.geometry import REFERENCE_GEOMETRY_FILE, LegGeometry, load_geometry, \
-    validate_geometry
+from exodrake.geometry import REFERENCE_GEOMETRY_FILE, LegGeometry, load_geometry
 from exodrake.mass_properties import SOLE_THICKNESS_M
 from exodrake.outputs import UsageError
+from helpers import handmade_geometry
 
-# A geometry found by a random search over reference configurations (all four
-# dyads assemble over the whole cycle, transmission angles >= 41 deg, thigh |FL|
-# 0.425 m, shank |LM| 0.435 m).  Not a good gait: a test machine only.
-HAND_GEOMETRY_YAML = """
-pivots:
-  A: {x_m: 0.0, z_m: 0.0}
-  E: {x_m: 0.24689020011644275, z_m: -0.12990680262286997}
-  F: {x_m: -0.016242650112378715, z_m: -0.10654047878749007}
-lengths:
-  AB_m: 0.05187408660321678
-  BC_m: 0.2158460147367677
-  CE_m: 0.18814878740266097
-  DG_m: 0.13700662153435447
-  FG_m: 0.08760137553161407
-  FI_m: 0.1369799021570804
-  HI_m: 0.3717901813118341
-  JK_m: 0.47859794606635125
-  LK_m: 0.09017550358094491
-points:
-  D_on_BC: {u_m: 0.13968828733806027, v_m: 0.06061204279721495}
-  H_on_DG: {u_m: -0.14410446409594932, v_m: -0.24305763101245306}
-  L_on_FG: {u_m: 0.41635733543267106, v_m: -0.08527349665286563}
-  J_on_FI: {u_m: 0.06307546310057827, v_m: -0.0747537434126761}
-  M_on_LK: {u_m: -0.10870609194877738, v_m: 0.42119827346894956}
-branches: {ECB: -1, DGF: -1, FIH: 1, JKL: -1}
-"""
 
-GEOMETRIES = ["hand"] + (["reference"] if REFERENCE_GEOMETRY_FILE.is_file() else [])
+GEOMETRIES = ["hand", "reference"]
 
 
 @pytest.fixture(scope="module", params=GEOMETRIES)
 def geometry(request) -> LegGeometry:
     if request.param == "reference":
         return load_geometry()
-    return validate_geometry(yaml_load_typed(schema=LegGeometry, data=HAND_GEOMETRY_YAML))
+    return handmade_geometry()
 
 
 # Values transcribed independently from shared/reference/anthropometrics.md:

@@ -14,7 +14,7 @@ from exodrake.cli import main
 from exodrake.dynamics import JOINT_NAMES
 from exodrake.geometry import REFERENCE_GEOMETRY_FILE, geometry_to_yaml
 from exodrake.outputs import UsageError
-from test_kinematics import handmade_geometry
+from helpers import exit_status, handmade_geometry
 
 OUTPUT_FILES = ("dynamics.csv", "geometry.yaml", "hip_forces.svg", "knee_forces.svg",
                 "patient.yaml", "scenario.yaml", "summary.json", "torque_power.svg")
@@ -23,13 +23,6 @@ CSV_COLUMNS = (["time_s", "crank_angle_rad", "crank_speed_rad_s", "crank_accel_r
                + [f"{j}_{c}_N" for j in JOINT_NAMES for c in ("Fx", "Fz", "F", "Fu", "Fv")])
 # Short and fast: one revolution at 8 rad/s, 36 samples (the simulation is 0.8 s).
 FAST = ["--cycles", "1", "--samples-per-cycle", "36", "--crank-speed", "8"]
-
-
-def exit_status(argv) -> int:
-    try:
-        return main(argv)
-    except SystemExit as e:
-        return e.code
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,7 @@ from exodrake.cli import main
 from exodrake.geometry import geometry_to_yaml, load_geometry
 from exodrake.kinematics import POINT_NAMES
 from exodrake.metrics import GaitMetrics
-from test_kinematics import handmade_geometry
+from helpers import exit_status, handmade_geometry
 
 OUTPUT_FILES = ("foot_path.svg", "geometry.yaml", "joint_angles.svg", "kinematics.csv",
                 "summary.json")
@@ -30,14 +30,6 @@ CSV_COLUMNS = (
 DRAKE_FIELDS = ("max_drake_vs_closed_form_error_m",
                 "max_drake_vs_closed_form_velocity_rel_error",
                 "max_drake_vs_closed_form_acceleration_rel_error")
-
-
-def exit_status(argv) -> int:
-    """main()'s status, also when argparse rejects an option (it raises SystemExit)."""
-    try:
-        return main(argv)
-    except SystemExit as e:
-        return e.code
 
 
 @pytest.fixture(scope="module")

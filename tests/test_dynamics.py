@@ -21,7 +21,7 @@ from exodrake import dynamics as dyn
 from exodrake import newton_euler as ne
 from exodrake.anthropometry import PatientConfig, human_segments, human_segments_per_kg
 from exodrake.geometry import REFERENCE_GEOMETRY_FILE, load_geometry
-from test_kinematics import handmade_geometry
+from helpers import handmade_geometry
 
 POWER_TOL = 1e-6  # |u phi' - dE/dt| / peak |u phi'| (issue #3) [-]
 NE_TOL = 1e-6  # relative to each quantity's peak (issue #3) [-]

@@ -28,6 +28,7 @@ from exodrake.geometry import (
 from exodrake.kinematics import (
     AssemblyError, crank_samples, link_lengths_between, solve_dyad, solve_half_angle, solve_leg)
 from exodrake.metrics import gait_metrics
+from helpers import handmade_geometry, reference_geometry
 
 RIGID_TOL_M = 1e-12  # pin distances and ternary shapes [m]
 PAPER_EQ_TOL = 1e-12  # residual of an equation that holds, eqs. (1)-(21) [m^2 or m]
@@ -35,58 +36,9 @@ PAPER_EQ_TOL = 1e-12  # residual of an equation that holds, eqs. (1)-(21) [m^2 o
 
 # ---------------------------------------------------------------------------
 # Test geometries
-def _local(p, origin, toward) -> LocalPoint:
-    """(u, v) of p in the link frame at origin, u along origin->toward, v to its left."""
-    e = (toward - origin) / np.linalg.norm(toward - origin)
-    d = p - origin
-    return LocalPoint(float(d @ e), float(e[0] * d[1] - e[1] * d[0]))
-
-
 def _cross(a, b):
     """z-component of a x b for (..., 2) arrays in the x-z plane."""
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
-def _side(p1, p2, q) -> int:
-    return 1 if _cross(p2 - p1, q - p1) > 0 else -1
-
-
-def geometry_from_configuration(AB_m: float, **p) -> LegGeometry:
-    """The geometry whose joints sit at the given (x, z) [m] when phi1 = 0 (B = (AB, 0))."""
-    P = {k: np.asarray(v, float) for k, v in p.items()}
-    B = np.array([AB_m, 0.0])
-
-    def n(a, b):
-        return float(np.linalg.norm(P[a] - (B if b == "B" else P[b])))
-
-    return validate_geometry(LegGeometry(
-        pivots=Pivots(A=Point2(0.0, 0.0), E=Point2(*map(float, P["E"])),
-                      F=Point2(*map(float, P["F"]))),
-        lengths=LinkLengths(AB_m=AB_m, BC_m=n("C", "B"), CE_m=n("C", "E"), DG_m=n("G", "D"),
-                            FG_m=n("G", "F"), FI_m=n("I", "F"), HI_m=n("I", "H"),
-                            JK_m=n("K", "J"), LK_m=n("K", "L")),
-        points=TernaryPoints(D_on_BC=_local(P["D"], B, P["C"]),
-                             H_on_DG=_local(P["H"], P["D"], P["G"]),
-                             L_on_FG=_local(P["L"], P["F"], P["G"]),
-                             J_on_FI=_local(P["J"], P["F"], P["I"]),
-                             M_on_LK=_local(P["M"], P["L"], P["K"])),
-        branches=Branches(ECB=_side(B, P["E"], P["C"]), DGF=_side(P["F"], P["D"], P["G"]),
-                          FIH=_side(P["F"], P["H"], P["I"]), JKL=_side(P["J"], P["L"], P["K"]))))
-
-
-def handmade_geometry() -> LegGeometry:
-    """A leg that assembles over the whole revolution (smallest transmission angle
-    36.9 deg, DGF), chosen by hand; it is not meant to walk well."""
-    return geometry_from_configuration(
-        0.03, E=(-0.15, 0.05), F=(0.05, -0.25), C=(-0.05, 0.15), D=(-0.10, -0.10),
-        G=(0.0, -0.40), H=(-0.20, -0.30), I=(-0.15, -0.45), J=(0.15, -0.40),
-        K=(0.15, -0.70), L=(0.05, -0.67), M=(0.05, -1.10))
-
-
-def reference_geometry() -> LegGeometry:
-    assert REFERENCE_GEOMETRY_FILE.is_file(), (
-        f"{REFERENCE_GEOMETRY_FILE} is missing: run analyses/synthesize_geometry.py")
-    return load_geometry(REFERENCE_GEOMETRY_FILE)
 
 
 @pytest.fixture(params=["reference", "handmade"])

@@ -4,43 +4,17 @@ symmetry, each with an explicit tolerance."""
 
 import numpy as np
 import pytest
-from pydrake.common.yaml import yaml_load_typed
 
 from exodrake import newton_euler as ne
 from exodrake.anthropometry import PatientConfig, human_segments
-from exodrake.geometry import REFERENCE_GEOMETRY_FILE, LegGeometry, load_geometry, \
-    validate_geometry
+from exodrake.geometry import REFERENCE_GEOMETRY_FILE, LegGeometry, load_geometry
 from exodrake.kinematics import crank_samples, solve_leg
 from exodrake.mass_properties import (
     link_mass_properties, shaft_mass_properties, sole_mass_properties)
+from helpers import handmade_geometry
 
-# Same test machine as tests/test_anthropometry.py (a random-search geometry that
-# assembles over the whole cycle with transmission angles >= 41 deg).
-HAND_GEOMETRY_YAML = """
-pivots:
-  A: {x_m: 0.0, z_m: 0.0}
-  E: {x_m: 0.24689020011644275, z_m: -0.12990680262286997}
-  F: {x_m: -0.016242650112378715, z_m: -0.10654047878749007}
-lengths:
-  AB_m: 0.05187408660321678
-  BC_m: 0.2158460147367677
-  CE_m: 0.18814878740266097
-  DG_m: 0.13700662153435447
-  FG_m: 0.08760137553161407
-  FI_m: 0.1369799021570804
-  HI_m: 0.3717901813118341
-  JK_m: 0.47859794606635125
-  LK_m: 0.09017550358094491
-points:
-  D_on_BC: {u_m: 0.13968828733806027, v_m: 0.06061204279721495}
-  H_on_DG: {u_m: -0.14410446409594932, v_m: -0.24305763101245306}
-  L_on_FG: {u_m: 0.41635733543267106, v_m: -0.08527349665286563}
-  J_on_FI: {u_m: 0.06307546310057827, v_m: -0.0747537434126761}
-  M_on_LK: {u_m: -0.10870609194877738, v_m: 0.42119827346894956}
-branches: {ECB: -1, DGF: -1, FIH: 1, JKL: -1}
-"""
 
-GEOMETRIES = ["hand"] + (["reference"] if REFERENCE_GEOMETRY_FILE.is_file() else [])
+GEOMETRIES = ["hand", "reference"]
 N_SAMPLES = 180
 TOL = 1e-9  # relative tolerance of every check here [-]
 G = 9.81
@@ -50,7 +24,7 @@ G = 9.81
 def geometry(request) -> LegGeometry:
     if request.param == "reference":
         return load_geometry()
-    return validate_geometry(yaml_load_typed(schema=LegGeometry, data=HAND_GEOMETRY_YAML))
+    return handmade_geometry()
 
 
 @pytest.fixture(scope="module")
