@@ -17,6 +17,13 @@ stance window
 stance fraction
     the largest contiguous fraction of the cycle over which the foot's vertical
     spread stays within ``FLAT_TOLERANCE_M`` (issue #2 asks for >= 0.40).
+ground stroke [m]
+    net backward travel of the foot (x at the start minus x at the end) over the
+    longest contiguous run within ``FLAT_TOLERANCE_M`` of the path's lowest point:
+    what a planted foot can push the machine forward per stance.  Walking covers
+    at most two ground strokes per crank revolution; a foot that drifts forward
+    near the floor before lifting shortens it even when the step length (the
+    path's x extent) is right.
 path reversal [m]
     total variation of the foot's x over the cycle minus twice the step length:
     zero for a clean ovoid (x moves back once and forward once), positive by twice
@@ -54,6 +61,7 @@ class GaitMetrics:
     stance_knee_max_deg: float  # largest knee flexion inside the stance window [deg]
     knee_swing_peak_deg: float  # largest knee flexion over the cycle [deg]
     path_reversal_m: float  # total variation of x minus 2 x step length [m]
+    ground_stroke_m: float  # net backward travel over the longest low run [m]
 
 
 def _window_spreads(z: np.ndarray, k: int) -> np.ndarray:
@@ -80,6 +88,18 @@ def _window_spreads(z: np.ndarray, k: int) -> np.ndarray:
             lo.popleft()
         out[i] = zz[hi[0]] - zz[lo[0]]
     return out
+
+
+def _longest_run_below(z: np.ndarray, level: float) -> tuple[int, int]:
+    """(start, length) of the longest cyclic run of samples with z <= level."""
+    n = z.size
+    low = np.concatenate([z, z]) <= level
+    best, best_start, run = 0, 0, 0
+    for j, is_low in enumerate(low):
+        run = run + 1 if is_low else 0
+        if min(run, n) > best:
+            best, best_start = min(run, n), j - min(run, n) + 1
+    return best_start % n, best
 
 
 def _longest_flat_run(z: np.ndarray, tol: float) -> int:
@@ -136,4 +156,10 @@ def gait_metrics(kin: LegKinematics) -> GaitMetrics:
         stance_knee_max_deg=float(knee[window].max()),
         knee_swing_peak_deg=float(knee.max()),
         path_reversal_m=float(np.sum(np.abs(np.diff(np.append(x, x[0])))) - 2.0 * (x.max() - x.min())),
+        ground_stroke_m=_ground_stroke(x, z),
     )
+
+
+def _ground_stroke(x: np.ndarray, z: np.ndarray) -> float:
+    start, length = _longest_run_below(z, z.min() + FLAT_TOLERANCE_M)
+    return float(x[start] - x[(start + length - 1) % x.size])
