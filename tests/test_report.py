@@ -10,6 +10,7 @@ the option with nothing written; an interrupted run leaves nothing.  Frame fixed
 tests/test_report_browser.py.
 """
 
+import dataclasses
 import hashlib
 import json
 import re
@@ -25,6 +26,9 @@ from exodrake.pipelines import report as report_pipeline
 from exodrake.pipelines.report import DEFAULT_LIMITS_FILE
 
 HOSTILE_ID = "<script>alert('x')</script>/../../etc"
+#: The dynamics over 1 revolution at 36 samples: its forward-simulation check is
+#: the slow part of a report, and these tests are about the report.
+SHORT = dict(dynamics_cycles=1, dynamics_samples_per_cycle=36)
 
 
 def exit_status(argv) -> int:
@@ -34,11 +38,19 @@ def exit_status(argv) -> int:
         return e.code
 
 
+def parsed_config(argv) -> report_pipeline.ReportConfig:
+    from exodrake.cli import get_argument_parser
+
+    return report_pipeline.config_from_args(get_argument_parser().parse_args(["report", *argv]))
+
+
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory) -> Path:
+    """The README's main job, frame fixed, for a patient with a hostile id."""
     out = tmp_path_factory.mktemp("report") / "out"
-    assert main(["report", "--patient-mass", "75", "--patient-id", HOSTILE_ID,
-                 "--no-walk", "--out", str(out)]) == 0
+    config = parsed_config(["--patient-mass", "75", "--patient-id", HOSTILE_ID, "--no-walk"])
+    config = dataclasses.replace(config, **SHORT)
+    report_pipeline.run(config=config, out_dir=out)
     return out
 
 
@@ -151,6 +163,7 @@ def test_summary_carries_figures_limits_checks_provenance(summary):
     assert re.fullmatch(r"[0-9a-f]{40}( \+ local changes)?|unknown", prov["git commit"])
     assert prov["command line"].startswith("exodrake report --patient-mass 75 ")
     assert "--no-walk" in prov["command line"]
+    assert "not on the command line: dynamics_cycles=1" in prov["command line"]
     assert prov["configuration hash (sha256)"] == summary["config_sha256"] == \
         html_report.config_hash(summary["config"])
     assert summary["config"]["report"]["patient"]["patient_mass_kg"] == 75.0
@@ -180,6 +193,21 @@ def test_check_reads_the_report(report_dir, summary, capsys):
     status = exit_status(["check", "--limits", str(DEFAULT_LIMITS_FILE), str(report_dir)])
     assert status == (0 if summary["limits"]["passed"] else 1)
     assert ("PASS" if status == 0 else "FAIL") in capsys.readouterr().out
+
+
+def test_command_line_options_reach_the_configuration():
+    config = parsed_config(["--patient-mass", "82.5", "--patient-height", "1.8",
+                            "--patient-id", "P-7", "--steps", "3", "--limits", "l.yaml",
+                            "--geometry", "g.yaml"])
+    assert (config.patient.patient_mass_kg, config.patient.patient_height_m) == (82.5, 1.8)
+    assert (config.patient_id, config.walk, config.walk_steps) == ("P-7", True, 3)
+    assert (config.limits_file, config.geometry_file) == ("l.yaml", "g.yaml")
+    assert parsed_config(["--patient-mass", "75", "--no-walk"]).walk is False
+    # Reproducing the command line gives the same configuration.
+    line = report_pipeline.command_line(config, Path("out"))
+    import shlex
+    again = parsed_config(shlex.split(line)[2:])
+    assert again == config
 
 
 # ---------------------------------------------------------------------------
@@ -246,8 +274,7 @@ def test_sweep_writes_a_report_per_mass_and_an_index(tmp_path, capsys):
 
     out = tmp_path / "sweep"
     # A shorter dynamics run (1 revolution, 36 samples) keeps the test fast.
-    base = report_pipeline.ReportConfig(walk=False, dynamics_cycles=1,
-                                        dynamics_samples_per_cycle=36)
+    base = report_pipeline.ReportConfig(walk=False, **SHORT)
     summary = sweep.run(masses=sweep.patient_masses("40:140:100"), base=base, out_dir=out)
     err = capsys.readouterr().err
     assert "mass 1/2: 40 kg" in err and "mass 2/2: 140 kg" in err

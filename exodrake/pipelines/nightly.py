@@ -15,7 +15,8 @@ first), ``junit.xml`` (a testsuite per scenario, a testcase per figure) and
 ``comparison.json``.
 
 Exit status: 0 when every figure reproduces its baseline; 1 on any regression or
-a missing baseline; 2 on bad input.  ``--update-baselines`` rewrites the baseline
+a missing baseline (that scenario is then not run: there is nothing to compare
+with); 2 on bad input.  ``--update-baselines`` rewrites the baseline
 of every scenario from this run, on purpose (the comparison with the old
 baselines is still written, so the change can be reviewed), and exits 0.
 """
@@ -149,6 +150,11 @@ def run(*, config_file, out_dir, update_baselines: bool = False, progress_stream
     comparisons, errors, summaries = [], {}, {}
     with atomic_output_dir(out_dir) as tmp:
         for k, scenario in enumerate(config.scenarios, start=1):
+            if baselines[scenario.name] is None and not update_baselines:
+                # Nothing to compare with: say so, without spending the run.
+                errors[scenario.name] = (f"no baseline {baseline_path(config, scenario)}: "
+                                         "run exodrake nightly --update-baselines on purpose")
+                continue
             print(f"exodrake nightly: scenario {k}/{len(config.scenarios)}: {scenario.name}",
                   file=stream, flush=True)
             try:
