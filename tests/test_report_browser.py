@@ -9,7 +9,8 @@ tools/setup.sh) runs with networking features off and a fresh profile; its log
 warning or error from the page, and ``--dump-dom`` shows the page rendered.
 
 The screenshot stays in pytest's temporary folder; set EXODRAKE_KEEP_SCREENSHOT=1
-to copy it to reports/browser-test.png as well.  Without Chromium the test fails
+to copy it to reports/browser-test/screenshot.png as well (reports/*/ is not
+tracked by git).  Without Chromium the test fails
 and says how to install it, unless EXODRAKE_NO_BROWSER=1 is set (CI never sets it).
 """
 
@@ -90,8 +91,9 @@ def test_report_renders_in_chromium_with_no_console_error(report_dir, tmp_path):
     assert not messages, "\n".join(messages)
 
     if os.environ.get("EXODRAKE_KEEP_SCREENSHOT") == "1":
-        (REPO_ROOT / "reports").mkdir(exist_ok=True)
-        shutil.copy(screenshot, REPO_ROOT / "reports" / "browser-test.png")
+        kept = REPO_ROOT / "reports" / "browser-test"
+        kept.mkdir(parents=True, exist_ok=True)
+        shutil.copy(screenshot, kept / "screenshot.png")
 
 
 def test_the_console_scan_sees_a_page_error(tmp_path):
