@@ -14,6 +14,7 @@ every module that holds the original, so both routes see the same machine.
 """
 
 import json
+import re
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -160,3 +161,18 @@ def test_committed_config_lists_the_issue_scenarios():
     assert all(s.walk for s in config.scenarios)  # each: frame fixed, then walking
     assert Path(config.geometry_file) == REFERENCE_GEOMETRY_FILE
     assert all(t.why for t in config.tolerances)
+
+
+def test_every_committed_scenario_has_its_baseline():
+    """The baselines match the committed scenarios (running them all takes minutes:
+    that is the nightly job itself, not this suite)."""
+    import dataclasses
+
+    config = nightly.load_config(nightly.DEFAULT_CONFIG_FILE)
+    for scenario in config.scenarios:
+        baseline = nightly.read_baseline(nightly.baseline_path(config, scenario))
+        assert baseline is not None, f"no baseline for {scenario.name}"
+        assert baseline["scenario"] == dataclasses.asdict(scenario)
+        assert any(k.startswith("walk.") for k in baseline["figures"]) == scenario.walk
+        assert re.fullmatch(r"[0-9a-f]{40}", baseline["provenance"]["git commit"]), \
+            "baselines are written from a clean checkout of a commit"
