@@ -304,11 +304,13 @@ def render_sweep_index(title: str, subtitle: str, table: Table, plots: list,
 
 
 def render_nightly(title: str, subtitle: str, verdict: str, passed: bool,
-                   scenario_tables: list, provenance: dict) -> str:
+                   scenario_tables: list, provenance: dict, links: list = ()) -> str:
     """The nightly run's summary page: per scenario, every figure against its
-    baseline and tolerance (``scenario_tables``: a list of :class:`Table`)."""
+    baseline and tolerance (``scenario_tables``: a list of :class:`Table`), and
+    links (``(href, text)``) to the scenarios' reports and the JUnit XML."""
     body = [f"<h1>{esc(title)}</h1>", f"<p class=\"sub\">{esc(subtitle)}</p>",
-            f"<p class=\"verdict {_verdict_class(passed)}\">{esc(verdict)}</p>"]
+            f"<p class=\"verdict {_verdict_class(passed)}\">{esc(verdict)}</p>",
+            _links(links)]
     body += [render_table(t) for t in scenario_tables]
     body += ["<h2>Provenance</h2>",
              render_table(Table("", ["item", "value"], [[k, v] for k, v in provenance.items()]))]

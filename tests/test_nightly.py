@@ -111,6 +111,7 @@ def test_an_unchanged_run_reproduces_every_figure(setup, capsys):
     assert (out / "scenarios" / SCENARIO / "index.html").is_file()
     page = (out / "index.html").read_text()
     assert "no regression" in page and "<script" not in page
+    assert f'href="scenarios/{SCENARIO}/index.html"' in page and 'href="junit.xml"' in page
 
 
 def test_one_percent_heavier_link_is_caught(setup, monkeypatch, capsys):

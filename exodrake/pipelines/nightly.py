@@ -269,4 +269,6 @@ def nightly_page(config, comparisons, errors, summaries, baselines, passed,
     return render_nightly(
         "exodrake nightly regression",
         f"{len(config.scenarios)} scenarios, {len(comparisons)} figures compared",
-        verdict, passed, tables + [tol_table], provenance)
+        verdict, passed, tables + [tol_table], provenance,
+        [(f"scenarios/{name}/index.html", f"the report of {name}") for name in summaries]
+        + [("junit.xml", "JUnit XML"), ("comparison.json", "every comparison, as JSON")])
