@@ -235,7 +235,8 @@ def run(*, patient: PatientConfig, geometry: str | Path = REFERENCE_GEOMETRY_FIL
                            expected_advance_per_rev_m=expected_advance_m)
     balance = stand_weight_balance(leg, config)
 
-    summary = walk_summary(result, config, kin.step_length_m, kin.step_height_m)
+    summary = walk_summary(result, config, kin.step_length_m, kin.step_height_m,
+                           kin.ground_stroke_m)
     summary["quasi_static_weight_balance"] = dataclasses.asdict(balance)
     summary["checks"]["quasi_static_weight_balance_within_2_percent"] = \
         abs(balance.relative_error) <= 0.02
@@ -323,7 +324,7 @@ def _revolution_windows(result: WalkResult, crank_speed_rad_s: float):
 
 
 def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: float,
-                 fixed_step_height_m: float) -> dict:
+                 fixed_step_height_m: float, fixed_ground_stroke_m: float) -> dict:
     """The summary figures of a walk (deterministic: no wall-clock)."""
     windows = _revolution_windows(result, config.crank_speed_rad_s)
     steps = len(windows)
@@ -359,7 +360,7 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
     torque = np.abs(result.crank_torque_Nm)
     power = np.abs(result.crank_torque_Nm * result.crank_speed_rad_s)
     paper = paper_comparison(steps, distance, step_height, fixed_step_length_m,
-                             fixed_step_height_m)
+                             fixed_step_height_m, fixed_ground_stroke_m)
     return {
         "distance_m": distance,
         "steps": steps,
@@ -399,12 +400,14 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
 
 
 def paper_comparison(steps: int, distance_m: float, step_height_m: float,
-                     fixed_step_length_m: float, fixed_step_height_m: float) -> dict:
+                     fixed_step_length_m: float, fixed_step_height_m: float,
+                     fixed_ground_stroke_m: float) -> dict:
     """Ours beside the paper's, scaled to its 5 steps, with a reason if we are
     more than 10 % off."""
     per5 = distance_m / steps * PAPER_FIGURES["steps"] if steps else math.nan
     out = {"paper": PAPER_FIGURES, "ours_distance_per_5_steps_m": per5,
-           "ours_step_height_m": step_height_m, "tolerance": PAPER_TOLERANCE}
+           "ours_step_height_m": step_height_m, "tolerance": PAPER_TOLERANCE,
+           "frame_fixed_ground_stroke_m": fixed_ground_stroke_m}
     d_rel = (per5 - PAPER_FIGURES["distance_m"]) / PAPER_FIGURES["distance_m"]
     h_rel = (step_height_m - PAPER_FIGURES["step_height_m"]) / PAPER_FIGURES["step_height_m"]
     out["distance_relative_difference"] = d_rel
@@ -418,9 +421,13 @@ def paper_comparison(steps: int, distance_m: float, step_height_m: float,
             f"per revolution, here 2 x {fixed_step_length_m * 1e3:.1f} mm = "
             f"{2 * fixed_step_length_m * 1e3:.1f} mm (the paper's 300 mm needs a 150 mm "
             f"stroke); we advanced {distance_m / max(steps, 1) * 1e3:.1f} mm per revolution, "
-            f"{distance_m / max(steps, 1) / (2 * fixed_step_length_m) * 100:.0f} % of it "
-            "(the rest is lost where both feet touch, to slip, and in the first "
-            "revolution's start from rest)")
+            f"{distance_m / max(steps, 1) / (2 * fixed_step_length_m) * 100:.0f} % of it. "
+            f"The geometry's ground stroke (backward travel within 5 mm of the path's "
+            f"lowest point, exodrake.metrics) is only {fixed_ground_stroke_m * 1e3:.1f} mm: "
+            "the foot drifts forward near the floor before it lifts, so a revolution can "
+            f"push the frame on by about 2 x {fixed_ground_stroke_m * 1e3:.1f} mm = "
+            f"{2 * fixed_ground_stroke_m * 1e3:.1f} mm; the rest is lost where both feet "
+            "touch, to slip, and in the first revolution's start from rest")
     if not out["step_height_within_tolerance"]:
         reasons.append(
             f"step height: the sole's lift follows the frame-fixed foot path of this "
