@@ -39,7 +39,7 @@ from exodrake.outputs import UsageError
 ID_COST_TARGET = 3.0  # full solve per sample / bare CalcInverseDynamics [-]
 SWEEP_COST_TARGET = 1.5  # 100-mass sweep / single solve [-]
 SWEEP_MASSES = 100
-REPEATS = 3
+REPEATS = 5
 
 
 def add_arguments(parser) -> None:
@@ -123,6 +123,9 @@ def benchmark_dynamics(*, geometry: str | Path = REFERENCE_GEOMETRY_FILE,
     def kinematics_only():
         dyn.solve_loop_motion(model, ctx, motion)
 
+    def forces_given_kinematics():
+        dyn.inverse_dynamics(model, ctx, motion, loop=loop)
+
     masses = np.linspace(30.0, 200.0, SWEEP_MASSES)
 
     def sweep():
@@ -133,6 +136,9 @@ def benchmark_dynamics(*, geometry: str | Path = REFERENCE_GEOMETRY_FILE,
     t_id_cached = _fastest(bare_id_cached) / samples
     t_full = _fastest(full_solve)
     t_kin = _fastest(kinematics_only)
+    # Timed on its own, not as t_full - t_kin: a difference of two noisy minima can
+    # come out negative on a busy machine.
+    t_forces = _fastest(forces_given_kinematics)
     t_sweep = _fastest(sweep)
     peak_rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     id_ratio = t_full / samples / t_id
@@ -152,8 +158,8 @@ def benchmark_dynamics(*, geometry: str | Path = REFERENCE_GEOMETRY_FILE,
         "id_cost_ratio_vs_cached_call": t_full / samples / t_id_cached,
         "full_solve_per_sample_s": t_full / samples,
         "loop_kinematics_per_sample_s": t_kin / samples,
-        "forces_given_kinematics_per_sample_s": (t_full - t_kin) / samples,
-        "id_cost_ratio_given_kinematics": (t_full - t_kin) / samples / t_id,
+        "forces_given_kinematics_per_sample_s": t_forces / samples,
+        "id_cost_ratio_given_kinematics": t_forces / samples / t_id,
         "sweep_s": t_sweep,
         "single_solve_s": t_full,
         "geometry_file": str(geometry),
@@ -171,9 +177,9 @@ def format_report(r: dict) -> str:
         f"  bare CalcInverseDynamics: {r['bare_inverse_dynamics_s'] * us:.1f} us per call "
         f"(state set each call; {r['bare_inverse_dynamics_cached_state_s'] * us:.1f} us "
         "with the state cached)",
-        f"  full solve: {r['full_solve_per_sample_s'] * us:.1f} us per sample = loop "
-        f"kinematics {r['loop_kinematics_per_sample_s'] * us:.1f} + torque and forces "
-        f"{r['forces_given_kinematics_per_sample_s'] * us:.1f}",
+        f"  full solve: {r['full_solve_per_sample_s'] * us:.1f} us per sample (timed apart: "
+        f"loop kinematics {r['loop_kinematics_per_sample_s'] * us:.1f}, torque and forces "
+        f"given the kinematics {r['forces_given_kinematics_per_sample_s'] * us:.1f})",
         f"  id_cost_ratio = {r['id_cost_ratio']:.2f} (target <= {r['id_cost_target']:g}): "
         f"{verdict(r['id_cost_target_met'])}; given the kinematics "
         f"{r['id_cost_ratio_given_kinematics']:.2f}; against the cached call "
