@@ -137,6 +137,12 @@ def test_page_has_every_section_summary_first(page):
     assert positions == sorted(positions)
     assert "Peak loads (magnitudes)" in page
     assert "walking not run" in page
+    # Hip and knee time series in the joint-loads section, torque in the dynamics.
+    loads = page[page.index('id="joint-loads"'):page.index('id="walking"')]
+    assert "Hip force components against time, frame fixed" in loads
+    assert "Knee force components against time, frame fixed" in loads
+    dynamics = page[page.index('id="dynamics"'):page.index('id="joint-loads"')]
+    assert "Shaft torque and power" in dynamics and "Hip force" not in dynamics
 
 
 def test_summary_carries_figures_limits_checks_provenance(summary):

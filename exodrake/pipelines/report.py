@@ -604,12 +604,40 @@ def git_commit() -> str:
         return "unknown"
 
 
-def _svg_plots(folder: Path | None, captions: dict | None = None) -> list:
+#: The plots of each stage folder, by section: file name -> caption.  A stage's
+#: SVG named nowhere is shown in that stage's section under its file name.
+KINEMATICS_PLOTS = {"foot_path.svg": "Foot path, frame fixed (the paper's Fig. 2)",
+                    "joint_angles.svg": "Hip and knee angles (the paper's Fig. 6)"}
+DYNAMICS_PLOTS = {"torque_power.svg": "Shaft torque and power against crank angle"}
+DYNAMICS_LOAD_PLOTS = {
+    "hip_forces.svg": "Hip force components against time, frame fixed, both legs",
+    "knee_forces.svg": "Knee force components against time, frame fixed, both legs"}
+WALK_PLOTS = {"frame_travel.svg": "Frame travel",
+              "sole_com_position.svg": "Sole centre of mass, position (the paper's Fig. 7)",
+              "sole_com_velocity.svg": "Sole centre of mass, velocity (the paper's Fig. 8)"}
+WALK_LOAD_PLOTS = {
+    "hip_forces.svg": "Hip force components against time, walking (the paper's Fig. 9)",
+    "knee_forces.svg": "Knee force components against time, walking (the paper's Fig. 10)"}
+
+
+def _named_svgs(folder: Path | None, captions: dict) -> list:
+    """The SVG files of ``folder`` named in ``captions`` that exist, in that order."""
+    if folder is None:
+        return []
+    return [Plot(caption, (folder / name).read_text()) for name, caption in captions.items()
+            if (folder / name).is_file()]
+
+
+def _svg_plots(folder: Path | None, captions: dict, *, elsewhere: dict | None = None
+               ) -> list:
+    """:func:`_named_svgs`, then every other SVG of ``folder`` not named in
+    ``elsewhere`` either (shown in another section), captioned by file name."""
     if folder is None or not folder.is_dir():
         return []
-    captions = captions or {}
-    return [Plot(captions.get(p.name, f"{folder.name}/{p.name}"), p.read_text())
-            for p in sorted(folder.glob("*.svg"))]
+    skip = set(captions) | set(elsewhere or {})
+    return _named_svgs(folder, captions) + [
+        Plot(f"{folder.name}/{p.name}", p.read_text()) for p in sorted(folder.glob("*.svg"))
+        if p.name not in skip]
 
 
 def limit_table(checks) -> Table:
@@ -791,8 +819,7 @@ def build_report(*, config: ReportConfig, geometry, limits: Limits, kin_summary:
                 [Table("Gait figures", ["figure", "value"],
                        [[k.split(".", 1)[1], v] for k, v in figures.items()
                         if k.startswith("kinematics.")])],
-                _svg_plots(kin_dir, {"foot_path.svg": "Foot path, frame fixed (Fig. 2)",
-                                     "joint_angles.svg": "Hip and knee angles (Fig. 6)"})),
+                _svg_plots(kin_dir, KINEMATICS_PLOTS)),
         dynamics_section(dyn, figures),
         joint_load_section(figures, where, dyn, walk),
         walk_section(walk, figures, config),
@@ -842,11 +869,7 @@ def dynamics_section(dyn: StageResult, figures: dict) -> Section:
     motion = dyn.summary["motion"]
     section.intro += (f" Motion: {motion['kind']}, {motion['samples']} samples over "
                       f"{motion['duration_s']:.3f} s.")
-    section.plots = _svg_plots(dyn.folder, {
-        "torque_power.svg": "Shaft torque and power against crank angle",
-        "hip_forces.svg": "Hip force components against time, both legs (cf. the "
-                          "paper's Fig. 9, walking)",
-        "knee_forces.svg": "Knee force components against time, both legs (cf. Fig. 10)"})
+    section.plots = _svg_plots(dyn.folder, DYNAMICS_PLOTS, elsewhere=DYNAMICS_LOAD_PLOTS)
     return section
 
 
@@ -873,6 +896,8 @@ def joint_load_section(figures: dict, where: dict, dyn: StageResult,
              "at crank angle [deg]"], rows))
     if not section.tables:
         section.status = "no joint forces were computed"
+    section.plots = (_named_svgs(dyn.folder, DYNAMICS_LOAD_PLOTS)
+                     + _named_svgs(walk.folder, WALK_LOAD_PLOTS))
     return section
 
 
@@ -885,12 +910,7 @@ def walk_section(walk: StageResult, figures: dict, config: ReportConfig) -> Sect
     rows = [[k.split(".", 1)[1], v] for k, v in figures.items() if k.startswith("walk.")
             and ".peak_F" not in k and ".peak_force_N." not in k]
     section.tables.append(Table("Walking figures", ["figure", "value"], rows))
-    section.plots = _svg_plots(walk.folder, {
-        "frame_travel.svg": "Frame travel",
-        "sole_com_position.svg": "Sole centre of mass, position (the paper's Fig. 7)",
-        "sole_com_velocity.svg": "Sole centre of mass, velocity (Fig. 8)",
-        "hip_forces.svg": "Hip force components (Fig. 9)",
-        "knee_forces.svg": "Knee force components (Fig. 10)"})
+    section.plots = _svg_plots(walk.folder, WALK_PLOTS, elsewhere=WALK_LOAD_PLOTS)
     if (walk.folder / "animation.html").is_file():
         section.links = [("animation.html", "the walk, animated: a Meshcat recording in "
                                             "one self-contained file (opens offline)")]
