@@ -4,7 +4,7 @@
 # At 720 crank samples: step height 49.94 mm, step length 150.65 mm,
 # flat within 5 mm over 48 % of the cycle, min transmission angle 35.6 deg (DGF),
 # hip range 23.7 deg, knee range 36.0 deg (min 3.4 deg, max in stance 10.6 deg),
-# path reversal 0.35 mm (0 for a clean ovoid).
+# path reversal 0.35 mm (0 for a clean ovoid), ground stroke 123.8 mm.
 pivots:
   A:
     x_m: 0.0

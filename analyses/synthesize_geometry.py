@@ -9,9 +9,7 @@ sample counts, single-process optimizers.  Writes analyses/reference_geometry.ya
 Targets (issue #2; the paper's section 3; shared/reference/anthropometrics.md):
     foot M: vertical extent 50 mm, horizontal extent 150 mm, lower stroke flat
         (vertical deviation <= 5 mm over >= 40 % of the cycle), a clean ovoid
-        (no back-and-forth hook: metrics.path_reversal_m = 0) whose lower stroke
-        is travelled backwards on the floor (metrics.ground_stroke_m >= 147 mm,
-        so walking can cover the paper's 300 mm a revolution), moving backwards
+        (no back-and-forth hook: metrics.path_reversal_m = 0), moving backwards
         (-x) in stance so that the machine walks forwards (+x) for a positive
         crank rate;
     thigh F-L 0.40-0.45 m, shank L-M 0.40-0.47 m;
@@ -31,6 +29,13 @@ generation:
 2. The hip sub-chain (crank AB, dyads ECB and DGF) is fitted to the hip profile.
 3. The knee sub-chain (dyads FIH and JKL) is fitted to the knee profile.
 4. Everything is polished together on the real gait metrics.
+
+Tried and not adopted: also asking for a ground stroke (metrics.ground_stroke_m)
+of >= 147 mm, so that walking could reach the paper's 300 mm a revolution (the
+reference's is 124 mm; it walks 1269 mm in 5 steps).  Seeds 2 and 3 met every
+frame-fixed target with ground strokes of 147 and 143 mm, but their walks broke
+the 1e-5 m loop-gap tolerance during the first 0.2 s, seed 3 also at half the
+time step, so the loop loads, not the step, set the gap there.
 
 Each stage's design vector is the mechanism in its reference configuration
 (crank at phi1 = 0): world positions of the joint points, from which every link
@@ -204,7 +209,7 @@ def metric_residuals(geometry: LegGeometry) -> np.ndarray:
     try:
         kin = solve_leg(geometry, PHI)
     except AssemblyError as e:
-        return np.full(14, _failure_penalty(e.crank_angle_rad) * (4 - DYAD_NAMES.index(e.dyad)))
+        return np.full(13, _failure_penalty(e.crank_angle_rad) * (4 - DYAD_NAMES.index(e.dyad)))
     m = gait_metrics(kin)
     hinge = lambda v: max(0.0, v)  # noqa: E731
     thigh = np.linalg.norm(kin.p_AoP_W["L"][0] - kin.p_AoP_W["F"][0])
@@ -223,8 +228,6 @@ def metric_residuals(geometry: LegGeometry) -> np.ndarray:
         (thigh - THIGH_M) / 0.01,
         (shank - SHANK_M) / 0.01,
         m.path_reversal_m / 0.001,  # a clean ovoid: no back-and-forth hook
-        # the whole stroke is travelled backwards on the floor (walking distance)
-        hinge(0.147 - m.ground_stroke_m) / 0.001,
     ])
 
 
