@@ -464,7 +464,12 @@ class InverseDynamicsResult:
 
 def _solve_forces(model: DynamicsModel, loop: LoopMotion, bodies: BodyMotion,
                   terms: GeneralizedTerms, motion: CrankMotion) -> InverseDynamicsResult:
-    """(ID1)-(ID3) for one mass model, batched over the samples (numpy only)."""
+    """(ID1)-(ID3) for one mass model, batched over the samples (numpy only).
+
+    This is where every joint force is computed, the hip and knee forces
+    (``left_hip``, ``left_knee``, ``right_hip``, ``right_knee``) included: a tree
+    joint's force is the subtree's m a_cm + m g minus the loop forces acting on it;
+    a loop joint's is -lambda."""
     n = loop.q.shape[0]
     A = np.concatenate([np.broadcast_to(model.B, (n,) + model.B.shape),
                         np.transpose(loop.Jc, (0, 2, 1))], axis=2)  # (N, 17, 17)
