@@ -548,11 +548,18 @@ _CONFIG_KEYS = ("config", "configuration", "scenario", "patient", "patient_model
                 "anthropometry", "crank_speed_rad_s", "startup_s", "cycles", "steps",
                 "duration_s", "time_step_s", "body_weight_support", "mu_static",
                 "mu_dynamic", "samples", "summary_samples", "drake_check_samples",
-                "geometry_sha256", "closure", "gear_ratio", "efficiency")
+                "closure", "gear_ratio", "efficiency")
 
 
 def _stage_configuration(summary: dict) -> dict:
-    return {k: summary[k] for k in _CONFIG_KEYS if k in summary}
+    """The configuration entries of a stage summary, without file paths (they
+    differ between clones; the geometry's values are hashed instead)."""
+    def without_paths(value):
+        if isinstance(value, dict):
+            return {k: without_paths(v) for k, v in value.items() if not k.endswith("_file")}
+        return value
+
+    return {k: without_paths(summary[k]) for k in _CONFIG_KEYS if k in summary}
 
 
 def provenance(config_sha256: str, command: str) -> dict:
