@@ -116,6 +116,11 @@ GRAVITY_M_S2 = 9.81  # Drake's default gravity magnitude, along -z [m/s^2]
 DEFAULT_TIME_STEP_S = 2.5e-4
 #: Loop-closure gap allowed throughout a run with ball constraints [m] (issue #4).
 BALL_GAP_TOLERANCE_M = 1e-5
+#: Work-energy residual allowed in a walk, relative to the energy that flowed
+#: (shaft, harness and contact work): what the time stepping itself adds or
+#: dissipates.  Measured at 0.25 ms: 0.03 % over 0.6 s, 0.9 % over the default
+#: 5 steps; about 10 % at 1 ms [-].
+ENERGY_RESIDUAL_TOLERANCE = 0.02
 #: Bushing closures are compliant by design (exodrake.model: k = 1e5 N/m, the
 #: stiffest that the 30 g rocker keeps explicitly stable at 0.25 ms), so under
 #: walking loads of ~2 kN they open by centimetres: their gap is reported, and

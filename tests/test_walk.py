@@ -23,14 +23,11 @@ from exodrake.cli import main
 from exodrake.geometry import REFERENCE_GEOMETRY_FILE, load_geometry
 from exodrake.pipelines.walk import make_config
 from exodrake.simulation import (BALL_GAP_TOLERANCE_M, DEFAULT_TIME_STEP_S, WalkDiverged,
-                                 energy_budget, simulate_walk, stand_weight_balance)
+                                 ENERGY_RESIDUAL_TOLERANCE, energy_budget, simulate_walk,
+                                 stand_weight_balance)
 
 SHORT_WALK_S = 0.6  # simulated time of the physics tests [s]
 WEIGHT_TOLERANCE = 0.02  # quasi-static vertical force vs weight carried (issue #4) [-]
-#: Work-energy residual allowed, relative to the energy that flowed (shaft,
-#: harness and contact work): what the time stepping itself dissipates.  Measured
-#: 0.03 % over 0.6 s at 0.25 ms; about 10 % at 1 ms [-].
-ENERGY_RESIDUAL_TOLERANCE = 0.01
 
 
 @pytest.fixture(scope="module")

@@ -61,6 +61,7 @@ from exodrake.limits import Limits, check_limits, load_limits
 from exodrake.outputs import UsageError, atomic_output_dir, write_json
 from exodrake.outputs import _clean  # the JSON form summary.json holds
 from exodrake.report import Check, PaperFigure, Plot, ReportData, Section, Table, fmt
+from exodrake.simulation import ENERGY_RESIDUAL_TOLERANCE
 
 DEFAULT_LIMITS_FILE = REPO_ROOT / "analyses" / "limits.yaml"
 DEFAULT_REPORTS_DIR = Path("reports")
@@ -510,11 +511,13 @@ def walk_checks(walk_summary: dict) -> list:
                      "-", "<=", None if rel is None else bool(rel <= WALK_WEIGHT_TOL),
                      "" if rel is not None else "needs at least 2 revolutions"))
     budget = walk_summary.get("energy_budget", {})
-    out.append(Check("walking: energy budget residual / shaft work",
+    res = budget.get("residual_relative")
+    out.append(Check("walking: energy budget residual / energy that flowed",
                      "walk: energy_budget.residual_relative",
-                     budget.get("residual_relative"), None, "-", "<=", None,
-                     "reported by exodrake walk without a tolerance: what the time "
-                     "stepping dissipates or adds"))
+                     None if res is None else abs(res), ENERGY_RESIDUAL_TOLERANCE, "-", "<=",
+                     None if res is None else bool(abs(res) <= ENERGY_RESIDUAL_TOLERANCE),
+                     "shaft + harness + contact work against the change of kinetic and "
+                     "potential energy: what the time stepping adds or dissipates"))
     return out
 
 

@@ -67,7 +67,8 @@ from exodrake.outputs import UsageError, atomic_output_dir, save_figure, write_c
     write_json
 from exodrake.simulation import (
     CLOSURES, DEFAULT_TIME_STEP_S, SOLE_CONTACT, WalkConfig, WalkDiverged, WalkResult,
-    energy_budget, simulate_walk, stand_weight_balance, steps_to_duration_s,
+    ENERGY_RESIDUAL_TOLERANCE, energy_budget, simulate_walk, stand_weight_balance,
+    steps_to_duration_s,
     validate_walk_config)
 
 STEPS_RANGE = (1, 1000)  # allowed --steps [-]
@@ -391,6 +392,8 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
         "time_steps_taken": result.steps_taken,
         "checks": {
             "loop_gap_within_1e-5_m": bool(result.loop_gap_m.max() <= gap_limit),
+            "energy_budget_residual_within_2_percent": bool(
+                abs(budget.residual_relative) <= ENERGY_RESIDUAL_TOLERANCE),
             "revolution_mean_vertical_force_within_2_percent_of_weight": bool(
                 abs(mean_fz - result.weight_carried_N) <= 0.02 * result.weight_carried_N)
             if math.isfinite(mean_fz) else None,
