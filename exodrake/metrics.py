@@ -64,30 +64,61 @@ class GaitMetrics:
     ground_stroke_m: float  # net backward travel over the longest low run [m]
 
 
+class _SlidingSpread:
+    """max - min of zz over a window [i, j] that only moves forward, by two
+    monotonic deques of indices (amortized O(1) a step)."""
+
+    def __init__(self, zz: np.ndarray):
+        from collections import deque
+
+        self.zz, self.hi, self.lo = zz, deque(), deque()
+
+    def push(self, j: int) -> None:
+        zz, v = self.zz, self.zz[j]
+        while self.hi and zz[self.hi[-1]] <= v:
+            self.hi.pop()
+        while self.lo and zz[self.lo[-1]] >= v:
+            self.lo.pop()
+        self.hi.append(j)
+        self.lo.append(j)
+
+    def start_at(self, i: int) -> None:
+        """The window's start moved on by one, to i."""
+        if self.hi[0] < i:
+            self.hi.popleft()
+        if self.lo[0] < i:
+            self.lo.popleft()
+
+    def spread(self) -> float:
+        return self.zz[self.hi[0]] - self.zz[self.lo[0]]
+
+
 def _window_spreads(z: np.ndarray, k: int) -> np.ndarray:
     """spread[i] = max - min of z over the k samples starting at i (cyclic), O(N)."""
-    from collections import deque
-
     n = z.size
-    zz = np.concatenate([z, z[: k - 1]])
+    window = _SlidingSpread(np.concatenate([z, z[: k - 1]]))
     out = np.empty(n)
-    hi, lo = deque(), deque()  # indices of decreasing maxima / increasing minima
-    for j, v in enumerate(zz):
-        while hi and zz[hi[-1]] <= v:
-            hi.pop()
-        while lo and zz[lo[-1]] >= v:
-            lo.pop()
-        hi.append(j)
-        lo.append(j)
+    for j in range(n + k - 1):
+        window.push(j)
         i = j - k + 1
-        if i < 0:
-            continue
-        if hi[0] < i:
-            hi.popleft()
-        if lo[0] < i:
-            lo.popleft()
-        out[i] = zz[hi[0]] - zz[lo[0]]
+        if i >= 0:
+            window.start_at(i)
+            out[i] = window.spread()
     return out
+
+
+def _longest_flat_run(z: np.ndarray, tol: float) -> int:
+    """Most consecutive samples (cyclic, at most N) whose spread stays <= tol, O(N)."""
+    n = z.size
+    window = _SlidingSpread(np.concatenate([z, z]))
+    best, i = 0, 0
+    for j in range(2 * n):
+        window.push(j)
+        while window.spread() > tol or j - i + 1 > n:
+            i += 1
+            window.start_at(i)
+        best = max(best, j - i + 1)
+    return best
 
 
 def _longest_run_below(z: np.ndarray, level: float) -> tuple[int, int]:
@@ -100,31 +131,6 @@ def _longest_run_below(z: np.ndarray, level: float) -> tuple[int, int]:
         if min(run, n) > best:
             best, best_start = min(run, n), j - min(run, n) + 1
     return best_start % n, best
-
-
-def _longest_flat_run(z: np.ndarray, tol: float) -> int:
-    """Most consecutive samples (cyclic, at most N) whose spread stays <= tol, O(N)."""
-    from collections import deque
-
-    n = z.size
-    zz = np.concatenate([z, z])
-    hi, lo = deque(), deque()
-    best, i = 0, 0
-    for j, v in enumerate(zz):
-        while hi and zz[hi[-1]] <= v:
-            hi.pop()
-        while lo and zz[lo[-1]] >= v:
-            lo.pop()
-        hi.append(j)
-        lo.append(j)
-        while zz[hi[0]] - zz[lo[0]] > tol or j - i + 1 > n:
-            i += 1
-            if hi[0] < i:
-                hi.popleft()
-            if lo[0] < i:
-                lo.popleft()
-        best = max(best, j - i + 1)
-    return best
 
 
 def gait_metrics(kin: LegKinematics) -> GaitMetrics:
