@@ -1,0 +1,53 @@
+"""The README's main job, as a user runs it: `exodrake report --patient-mass 75`
+with every default (full inverse dynamics with its simulation check, a 5-step
+walk).  The other report tests shorten the stages; this one makes sure the
+default path keeps working and keeps its physics in bounds.  About 40 s."""
+
+import json
+
+import pytest
+
+from exodrake.cli import main
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("main_job") / "75kg"
+    assert main(["report", "--patient-mass", "75", "--out", str(out)]) == 0
+    return out, json.loads((out / "summary.json").read_text())
+
+
+def test_writes_a_self_contained_page_with_the_walk_beside_it(report):
+    out, _ = report
+    page = (out / "index.html").read_text()
+    assert (out / "animation.html").is_file()
+    for name in ("summary.json", "kinematics.csv", "dynamics.csv", "walk.csv"):
+        assert (out / name).is_file(), name
+    # Self-contained: nothing is fetched from a network.
+    assert "http://" not in page.replace("http://www.w3.org", "")
+    assert "https://" not in page.replace("https://drake.mit.edu", "")
+    assert "<script" not in page.lower()
+
+
+def test_every_check_passes_with_its_stated_tolerance(report):
+    _, summary = report
+    checks = summary["checks"]
+    assert len(checks) >= 20
+    failed = [c["name"] for c in checks if c["passed"] is not True]
+    assert not failed, failed
+    assert all(c["tolerance"] is not None for c in checks)
+
+
+def test_physics_stays_where_the_paper_and_the_design_put_it(report):
+    _, summary = report
+    f = summary["figures"]
+    # Frame fixed: the paper's ovoid (issue #2 tolerances).
+    assert abs(f["kinematics.step_height_m"] - 0.050) <= 0.002
+    assert abs(f["kinematics.step_length_m"] - 0.150) <= 0.005
+    # Walking: hip and knee forces largest along the vertical, as the paper reports.
+    for leg in ("left", "right"):
+        for joint in ("hip", "knee"):
+            name = f"{leg}_{joint}"
+            assert f[f"walk.peak_Fz_N.{name}"] > f[f"walk.peak_Fx_N.{name}"], name
+    # Step height within 10 % of the paper's 50 mm (issue #4).
+    assert abs(f["walk.step_height_m"] - 0.050) <= 0.005
