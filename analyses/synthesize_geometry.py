@@ -64,8 +64,8 @@ from exodrake.metrics import gait_metrics  # noqa: E402
 N_SAMPLES = 90
 PHI = crank_samples(N_SAMPLES)
 THIGH_M, SHANK_M = 0.425, 0.435  # leg of the target adult (1.75 m) [m]
-MIN_MU_DEG = 36.0
-KNEE_FIT_DEGREE = 3  # polynomial degree of knee = f(psi) asked of stage 1  # transmission angle asked of every dyad [deg]
+MIN_MU_DEG = 36.0  # transmission angle asked of every dyad [deg]
+KNEE_FIT_DEGREE = 3  # polynomial degree of knee = f(psi) asked of stage 1
 BOX = (-0.32, 0.32), (-0.45, 0.30)  # where upper joint points may sit, x and z [m]
 
 

@@ -248,43 +248,6 @@ def geometry_to_yaml(geometry: LegGeometry, header: str = "") -> str:
     return lines + text
 
 
-def geometry_from_vector(x: np.ndarray, branches: Branches,
-                         profile: LinkProfile | None = None) -> LegGeometry:
-    """Build a geometry from the flat design vector used by the synthesis
-    (order: :data:`DESIGN_VECTOR_NAMES`)."""
-    v = dict(zip(DESIGN_VECTOR_NAMES, (float(t) for t in x)))
-    return LegGeometry(
-        pivots=Pivots(A=Point2(0.0, 0.0), E=Point2(v["E_x"], v["E_z"]),
-                      F=Point2(v["F_x"], v["F_z"])),
-        lengths=LinkLengths(**{k: v[k[:-2]] for k in (
-            "AB_m", "BC_m", "CE_m", "DG_m", "FG_m", "FI_m", "HI_m", "JK_m", "LK_m")}),
-        points=TernaryPoints(
-            D_on_BC=LocalPoint(v["D_u"], v["D_v"]), H_on_DG=LocalPoint(v["H_u"], v["H_v"]),
-            L_on_FG=LocalPoint(v["L_u"], v["L_v"]), J_on_FI=LocalPoint(v["J_u"], v["J_v"]),
-            M_on_LK=LocalPoint(v["M_u"], v["M_v"])),
-        branches=dataclasses.replace(branches),
-        profile=profile if profile is not None else LinkProfile(),
-    )
-
-
-def geometry_to_vector(g: LegGeometry) -> np.ndarray:
-    """Inverse of :func:`geometry_from_vector`."""
-    L, P = g.lengths, g.points
-    values = dict(
-        E_x=g.pivots.E.x_m, E_z=g.pivots.E.z_m, F_x=g.pivots.F.x_m, F_z=g.pivots.F.z_m,
-        AB=L.AB_m, BC=L.BC_m, CE=L.CE_m, DG=L.DG_m, FG=L.FG_m, FI=L.FI_m, HI=L.HI_m,
-        JK=L.JK_m, LK=L.LK_m,
-        D_u=P.D_on_BC.u_m, D_v=P.D_on_BC.v_m, H_u=P.H_on_DG.u_m, H_v=P.H_on_DG.v_m,
-        L_u=P.L_on_FG.u_m, L_v=P.L_on_FG.v_m, J_u=P.J_on_FI.u_m, J_v=P.J_on_FI.v_m,
-        M_u=P.M_on_LK.u_m, M_v=P.M_on_LK.v_m)
-    return np.array([values[n] for n in DESIGN_VECTOR_NAMES])
-
-
-DESIGN_VECTOR_NAMES = (
-    "E_x", "E_z", "F_x", "F_z", "AB", "BC", "CE", "DG", "FG", "FI", "HI", "JK", "LK",
-    "D_u", "D_v", "H_u", "H_v", "L_u", "L_v", "J_u", "J_v", "M_u", "M_v")
-
-
 def local_coordinates(p, origin, toward) -> LocalPoint:
     """Link coordinates (u, v) [m] of point p in the frame at ``origin`` whose u axis
     points at ``toward`` (v 90 deg counter-clockwise of u), all in the x-z plane."""

@@ -639,13 +639,3 @@ def drake_vs_closed_form(geometry: LegGeometry, crank_angles_rad, crank_rate_rad
     return {"max_position_error_m": pos_err, "max_velocity_rel_error": vel_err,
             "max_acceleration_rel_error": acc_err, "max_loop_gap_m": sol.max_gap_m,
             "samples": int(phi.size)}
-
-
-def write_sdf_files(geometry: LegGeometry, out_dir: Path = SDF_DIR, source: str = "") -> list:
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, text in sdf_files(geometry, source=source).items():
-        (out_dir / name).write_text(text)
-        written.append(out_dir / name)
-    return written
