@@ -156,39 +156,52 @@ class StopChecks:
         self.iz = recorder.frame_z_index
         self.revolution_period_s = 2 * math.pi / config.crank_speed_rad_s
         self.rev, self.rev_slip_m = 0, 0.0
+        self.rev_first_row = 0  # the first row of the revolution under way
         self.rev_start_x_m = recorder.probe.frame_x.get_translation(recorder.ctx)
+        self.ix = recorder.probe.frame_x.position_start()
 
-    def step(self, x) -> str | None:
-        """After a time step, its state [q; v] (None if it was not finite)."""
-        if x is None:
-            return "NaN or infinite state"
-        if x[self.iz] < self.z_floor_m:
-            return (f"frame through the floor: frame z fell "
-                    f"{self.recorder.z0_m - x[self.iz]:.3f} m below its start")
-        return None
+    def steps(self, x: np.ndarray) -> tuple[int, str] | None:
+        """After a stretch of time steps, their states [q; v] (k, nx): the first
+        failing step's index in it and the cause, or None."""
+        if math.isfinite(float(x.sum())) and not x[:, self.iz].min() < self.z_floor_m:
+            return None  # (a non-finite entry makes the sum non-finite)
+        finite = np.isfinite(x).all(axis=1)
+        low = x[:, self.iz] < self.z_floor_m
+        bad = np.flatnonzero(~finite | low)
+        if bad.size == 0:
+            return None
+        i = int(bad[0])
+        if not finite[i]:
+            return i, "NaN or infinite state"
+        return i, (f"frame through the floor: frame z fell "
+                   f"{self.recorder.z0_m - x[i, self.iz]:.3f} m below its start")
 
-    def row(self, gap_m: float, slip_speed_m_s: float) -> str | None:
-        """After a row: the loop gap [m] and the soles' summed slip speed [m/s]."""
-        self.rev_slip_m += slip_speed_m_s * self.config.sample_period_s
+    def row(self, gap_m: float) -> str | None:
+        """After a row: its loop gap [m]."""
         if not gap_m <= self.gap_limit_m:
             # A ball constraint's gap is its force times a compliance that falls
             # as dt^2 (README, known limitations): name the pin, say what helps.
             return (f"loop-closure gap {gap_m:.3e} m at pin "
-                    f"{self.recorder.probe.widest_gap_cut} exceeds the "
+                    f"{self.recorder.widest_gap_cut} exceeds the "
                     f"tolerance {self.gap_limit_m:.1e} m ({self.config.closure} closures; a "
                     "ball constraint's gap is its force times a compliance that falls as "
                     "dt^2: a heavily loaded pin, or a time step too large for it)")
         return None
 
-    def revolution(self, t: float) -> str | None:
-        """At time ``t`` [s]: once a crank revolution is complete, the feet
-        slipping without progress (only with an expected advance)."""
+    def revolution(self, t: float, frame_x_m: float) -> str | None:
+        """After the time step ending at ``t`` [s], the frame at ``frame_x_m``
+        [m]: once a crank revolution is complete, the feet slipping without
+        progress (only with an expected advance)."""
         expected = self.expected_advance_m
         if expected is None or \
                 t < (self.rev + 1) * self.revolution_period_s - 0.5 * self.config.time_step_s:
             return None
-        x = self.recorder.probe.frame_x.get_translation(self.recorder.ctx)
+        x = frame_x_m
         advance = x - self.rev_start_x_m
+        # The soles' slip over the revolution's rows (speed times the row period).
+        speeds = self.recorder.slip_speeds_m_s(self.rev_first_row)
+        self.rev_slip_m = float(sum(np.sum(s) for s in speeds.values())
+                                * self.config.sample_period_s)
         cause = None
         if self.rev >= 1 and advance < 0.25 * expected and self.rev_slip_m > 0.5 * expected:
             cause = (f"feet slipping without progress: crank revolution {self.rev + 1} "
@@ -197,6 +210,7 @@ class StopChecks:
                      f"{self.rev_slip_m * 1e3:.0f} mm")
         self.rev += 1
         self.rev_start_x_m, self.rev_slip_m = x, 0.0
+        self.rev_first_row = self.recorder.rows
         return cause
 
 
@@ -220,7 +234,6 @@ def simulate_walk(geometry: LegGeometry, config: WalkConfig, *,
     ``progress_period_s`` of simulated time; ``progress(t_s, duration_s)``, if
     given, is called then too."""
     from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import EventStatus
 
     # The diagram, and its state: standing on the soles (a short standing run
     # finds the height) or, for that standing run itself, as placed.
@@ -245,65 +258,78 @@ def simulate_walk(geometry: LegGeometry, config: WalkConfig, *,
     steps_per_sample = max(1, int(round(config.sample_period_s / dt)))
     steps_per_frame = max(1, int(round(config.animation_period_s / dt)))
     n_steps = int(math.ceil(config.duration_s / dt - 1e-9))
-    counter = {"step": 0, "last_progress": 0.0, "failure": None}  # monitor calls so far
-    succeeded = EventStatus.Succeeded()  # returned by value: one object serves every step
-
-    def monitor(root_context):
-        t, k = root_context.get_time(), counter["step"]
-        cause = checks.step(recorder.step(t)) if t > 0.0 else None
-        if cause is None and k % steps_per_frame == 0:
-            recorder.frame(t)
-        if cause is None and k % steps_per_sample == 0 and k > 0:  # outputs are 0 before step 1
-            cause = checks.row(*recorder.row(t))
-        cause = cause or checks.revolution(t)
-        if cause is not None:
-            counter["failure"] = (t, cause)
-            return EventStatus.Failed(None, cause)
-        if t - counter["last_progress"] >= progress_period_s:
-            counter["last_progress"] = t
-            # Debug only: the caller's ``progress`` is what a user sees (the
-            # command line's goes through logging at INFO, with its prefix).
-            logger.debug("simulated %.1f of %.1f s", t, config.duration_s)
-            if progress is not None:
-                progress(t, config.duration_s)
-        counter["step"] = k + 1
-        return succeeded
-
     upper = upper_body_mass_kg(PatientConfig(config.patient_mass_kg, config.patient_height_m,
                                              config.anthropometry))
 
-    def diverged(t, cause):
+    # The run: Drake steps on its own between the stops (the rows, the hazards'
+    # timed changes, the end), its logs keeping every step (no Python per step);
+    # at each stop the recorder reads the steps since the last one and the
+    # checks look at them, then the row is read from the live context.
+    changes = {int(round(t_event / dt)): change for t_event, change in
+               _timed_changes(walker, root, desired_crank_speed_rad_s)}
+    stops = sorted({*range(steps_per_sample, n_steps + 1, steps_per_sample), n_steps,
+                    *(k for k in changes if 0 < k < n_steps)})
+    simulator = Simulator(walker.diagram, root)
+    wall0 = time.perf_counter()
+    failure = None  # (time [s], cause)
+    last_progress = 0.0
+
+    def take_steps(last_is_row: bool) -> tuple[float, str] | None:
+        """Record the steps since the last stop, up to the first failing one (as
+        a per-step check would have stopped there).  The revolution check of the
+        last step waits for its row when it is one (a row's slip counts first)."""
+        t, x, tau_c, u = recorder.drain()
+        bad = checks.steps(x) if t.size else None
+        end = t.size if bad is None else bad[0]  # steps before the failing one
+        for i in range(end - 1 if bad is None and last_is_row else end):
+            cause = checks.revolution(t[i], x[i, checks.ix])
+            if cause is not None:
+                recorder.push(t[:i + 1], x[:i + 1], tau_c[:i + 1], u[:i + 1],
+                              steps_per_frame)
+                return float(t[i]), cause
+        if bad is not None and "NaN" not in bad[1]:
+            end += 1  # a state through the floor is still recorded
+        recorder.push(t[:end], x[:end], tau_c[:end], u[:end], steps_per_frame)
+        return (float(t[bad[0]]), bad[1]) if bad is not None else None
+
+    try:
+        simulator.Initialize()
+        recorder.frame(0.0)
+        if 0 in changes:
+            changes[0]()
+        for stop in stops:
+            simulator.AdvanceTo(stop * dt)
+            t_now = root.get_time()
+            is_row = stop % steps_per_sample == 0 or stop == n_steps
+            failure = take_steps(is_row)
+            if failure is None and is_row:
+                cause = checks.row(recorder.row(t_now))
+                cause = cause or checks.revolution(
+                    t_now, recorder.probe.frame_x.get_translation(recorder.ctx))
+                failure = (t_now, cause) if cause is not None else None
+            if failure is not None:
+                break
+            if stop in changes:
+                changes[stop]()
+            if t_now - last_progress >= progress_period_s:
+                last_progress = t_now
+                # Debug only: the caller's ``progress`` is what a user sees (the
+                # command line's goes through logging at INFO, with its prefix).
+                logger.debug("simulated %.1f of %.1f s", t_now, config.duration_s)
+                if progress is not None:
+                    progress(t_now, config.duration_s)
+    except RuntimeError as e:
+        failure = take_steps(False) or (root.get_time(), f"solver failure: {e}")
+    wall = time.perf_counter() - wall0
+    if failure is not None:
         partial = None
         if recorder.rows:
             try:
-                partial = recorder.result(time.perf_counter() - wall0, counter["step"] - 1, upper)
+                partial = recorder.result(time.perf_counter() - wall0, recorder.steps, upper)
             except Exception:  # a broken state must not hide the cause  # noqa: BLE001
                 partial = None
-        return WalkDiverged(t, cause, partial)
-
-    # The run: the hazards' timed changes, then to the end.
-    simulator = Simulator(walker.diagram, root)
-    simulator.set_monitor(monitor)
-    wall0 = time.perf_counter()
-    try:
-        simulator.Initialize()
-        for t_event, change in _timed_changes(walker, root, desired_crank_speed_rad_s):
-            if counter["failure"] is not None or t_event >= n_steps * dt:
-                break
-            simulator.AdvanceTo(round(t_event / dt) * dt)
-            change()
-        if counter["failure"] is None:
-            simulator.AdvanceTo(n_steps * dt)
-    except RuntimeError as e:
-        if counter["failure"] is not None:
-            raise diverged(*counter["failure"]) from None
-        raise diverged(root.get_time(), f"solver failure: {e}") from None
-    wall = time.perf_counter() - wall0
-    if counter["failure"] is not None:
-        raise diverged(*counter["failure"])
-    if (counter["step"] - 1) % steps_per_sample != 0 or not recorder.rows:  # end on a row
-        recorder.row(root.get_time())
-    out = recorder.result(wall, counter["step"] - 1, upper)
+        raise WalkDiverged(*failure, partial) from None
+    out = recorder.result(wall, recorder.steps, upper)
     out.run_wall_time_s = time.perf_counter() - wall0
     return out
 

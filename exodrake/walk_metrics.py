@@ -158,6 +158,7 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
         "force_p95_N": {name: p["F_p95_N"] for name, p in peaks.items()},
         "peak_joint_forces": peaks,
         "momentum_balance": dataclasses.asdict(result.momentum_balance),
+        "pin_force_routes": dataclasses.asdict(result.joint_loads.agreement),
         "peak_crank_torque_Nm": float(torque.max()),
         "peak_crank_power_W": float(power.max()),
         "peak_contact_pressure_Pa": max(p_max.values()),
@@ -186,6 +187,8 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
             if math.isfinite(mean_fz) else None,
             "momentum_balance_within_1_percent_of_peak_force": bool(
                 result.momentum_balance.passed),
+            "pin_forces_newton_euler_vs_drake_port_within_tolerance": bool(
+                result.joint_loads.agreement.passed),
         },
         "paper": paper,
     }

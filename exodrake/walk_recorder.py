@@ -1,39 +1,32 @@
-"""What a walk records while it runs: every time step's pin-force read-outs and, at
-the rows of the result, the kinematic, contact and energy read-outs.
+"""What a walk records while it runs: every time step's state and vector
+read-outs (Drake's logs) and, at the rows of the result, the contact surfaces,
+the loop gap and, at every ``PORT_ROWS``-th row, Drake's reaction port.
 
 Stage 5 (simulation), read-out; the physics and the sign conventions are
-:mod:`exodrake.simulation`'s.  The split between live Python and Drake's own
-logging follows the cost of each read-out (measured with py-spy on a 2-step
-walk, issue #12: the old per-step monitor took about a quarter of the wall time):
+:mod:`exodrake.simulation`'s.  The split follows the cost of each read-out
+(issue #12: the per-step Python monitor took about a quarter of the wall time,
+its target is at most 10 %):
 
-* **Drake's logging (C++, no Python per step).**  The shaft's net actuation and
-  the machine's generalized contact forces are vector ports: a
-  ``VectorLogSink`` with per-step publishing (:func:`add_walk_logs`) keeps them
-  at every step.  The shaft and contact work integrals are then cumulative sums
-  over those logs (:func:`cumulative_work_J`), with the same operands in the same
-  order as a running sum would use, so the result is the same to the last bit.
-* **Per-step Python (:meth:`WalkRecorder.step`).**  The reaction forces are a
-  list of Drake objects (an abstract port, which a log sink cannot hold), and
-  every step's value is needed (the raw peaks, the 20 ms means, the p95 and the
-  bearing sums over every time step, :mod:`exodrake.joint_loads`).  Per step:
-  the state (for the failure checks of :func:`exodrake.simulation.simulate_walk`)
-  and one C++ copy of the port's value (``EvalAbstract().Clone()``, about 4 us);
-  the copies are turned into numbers a chunk of steps at a time (about 17 us a
-  step, the largest part left: a Python SpatialForce and a translational() per
-  joint).  The bodies' accelerations, which the loop-cut forces need, are not
-  read from their port at every step: they are computed a chunk at a time from
-  the recorded states (:func:`exodrake.joint_loads.body_accelerations_W`, equal
-  to the port's to 1e-16 of the largest, tests/test_joint_loads.py).  Computing
-  the tree-joint forces from vectors alone instead (Drake's logs, Newton-Euler
-  after the run) misses the port by about 1e-4 of the peaks: SAP's residual,
-  which the port carries as torques about the free pin axes, is in no vector
-  port (analyses/recorder_posthoc_check.py).
-* **At the rows (every ``sample_period_s``).**  Points of the soles, contact
-  surfaces, energies, the loop gap: Drake queries on the live context (the
-  contact surfaces exist only during their step); the shank's pose, velocity
-  and acceleration are fetched once per leg and row.
+* **Drake's logging (C++, no Python per step).**  The plant's state, its net
+  actuation and the machine's generalized contact forces are vector ports:
+  ``VectorLogSink``s with per-step publishing (:func:`add_walk_logs`) keep
+  them at every step.  The simulator runs from row to row on its own; at each
+  row :meth:`WalkRecorder.drain` takes the steps since the last one from the
+  logs (and clears them).  Every step's pin forces then come from those
+  vectors by Newton-Euler (:mod:`exodrake.joint_loads`, a chunk of steps at a
+  time); the shaft and contact work integrals are cumulative sums over the
+  same steps (:func:`cumulative_work_J`).
+* **At the rows (every ``sample_period_s``), live.**  The state, the loop gap
+  (plain floats, :class:`exodrake.joint_loads.LoopGaps`), the contact
+  surfaces (they exist only during their step) and, every ``PORT_ROWS``-th
+  row, Drake's reaction port: the independent route the Newton-Euler forces
+  are compared with (:class:`exodrake.joint_loads.RouteAgreement`) and the
+  forces the momentum check balances.
+* **From the rows' states (numpy, vectorised).**  Points of the soles, their
+  velocities and accelerations, energies and slip speeds
+  (:class:`RowKinematics`), equal to Drake's queries to rounding.
 
-:attr:`WalkRecorder.seconds` is the wall time spent in these callbacks (``exodrake
+:attr:`WalkRecorder.seconds` is the wall time spent in all of this (``exodrake
 bench walk`` reports it as ``recorder_share``).
 """
 
@@ -45,12 +38,10 @@ import time
 
 import numpy as np
 
-# Bound once: the per-step callback looks them up as globals.
-_perf_counter, _isfinite = time.perf_counter, math.isfinite
-
 from exodrake.geometry import y_rotation
-from exodrake.joint_loads import (JointLoadRecorder, JointLoads, MomentumBalance,
-                                  build_joint_load_model, momentum_balance)
+from exodrake.joint_loads import (JointLoadRecorder, JointLoads, LoopGaps, MomentumBalance,
+                                  build_joint_load_model, build_newton_euler_model,
+                                  momentum_balance)
 from exodrake.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, SOLE_WIDTH_M,
                                       link_local_points, sole_pose)
 from exodrake.loop_kinematics import loop_cut_points, loop_gap_queries, loop_gaps_W
@@ -142,7 +133,7 @@ class Probe:
                 from_obstacle = from_obstacle + F
             field = surface.poly_e_MN() if not surface.is_triangle() else surface.tri_e_MN()
             mesh = surface.poly_mesh_W() if not surface.is_triangle() else surface.tri_mesh_W()
-            p_max = max(field.EvaluateAtVertex(v) for v in range(mesh.num_vertices()))
+            p_max = max(map(field.EvaluateAtVertex, range(mesh.num_vertices())))
             f0, a0, p0, _ = out[leg]
             out[leg] = (f0 + F, a0 + surface.total_area(), max(p0, p_max), surface.centroid())
         return out, from_obstacle
@@ -160,12 +151,13 @@ def gravity_potential_energy_J(plant, ctx) -> float:
 
 
 def add_walk_logs(builder, plant, model_instance) -> dict:
-    """Per-step ``VectorLogSink``s of the vector ports the work integrals need:
-    ``"actuation"`` (the plant's net actuation [N m]) and ``"contact"`` (the
-    machine's generalized contact forces [N, N m])."""
+    """Per-step ``VectorLogSink``s of the vector ports the recorder reads:
+    ``"state"`` (the plant's [q; v]), ``"actuation"`` (the plant's net actuation
+    [N m]) and ``"contact"`` (the machine's generalized contact forces [N, N m])."""
     from pydrake.systems.primitives import LogVectorOutput
 
-    return {"actuation": LogVectorOutput(plant.get_net_actuation_output_port(), builder),
+    return {"state": LogVectorOutput(plant.get_state_output_port(), builder),
+            "actuation": LogVectorOutput(plant.get_net_actuation_output_port(), builder),
             "contact": LogVectorOutput(
                 plant.get_generalized_contact_forces_output_port(model_instance), builder)}
 
@@ -230,8 +222,11 @@ class WalkResult:
     #: the momentum balance of the recorded forces on every body.
     joint_loads: JointLoads
     momentum_balance: MomentumBalance
-    #: What the momentum check used at the rows: "A" (N, 17, 6) every body's
-    #: spatial acceleration [alpha; a_Bo] in W, "q" (N, nq), "v" (N, nv).
+    #: What the momentum check used, at the rows where Drake's port was read
+    #: ("rows", indices into the rows): "F_W" (K, 25, 3) the port's pin forces
+    #: [N], "A" (K, 17, 6) every body's spatial acceleration [alpha; a_Bo] in W,
+    #: "q" (K, nq), "v" (K, nv): the state at the start of each row's step,
+    #: where the discrete plant evaluates its accelerations and reaction forces.
     momentum_balance_inputs: dict
     #: Configurations for the animation: times [s] and plant positions (M, nq).
     animation_time_s: np.ndarray
@@ -265,10 +260,117 @@ class WalkResult:
             if self.run_wall_time_s > 0 else math.nan
 
 
+#: Drake's reaction port is read at every PORT_ROWS-th row of the result (the
+#: first, then every 20 ms at the default 5 ms rows): the independent route the
+#: per-step Newton-Euler forces are compared with, and the forces the momentum
+#: check balances (:class:`exodrake.joint_loads.RouteAgreement`).
+PORT_ROWS = 4
+
+
+class RowKinematics:
+    """The rows' kinematic read-outs from their states alone (numpy, vectorised
+    over the rows after the run instead of Drake queries at each row): the
+    shank points' positions and velocities, the slip speed at a contact
+    centroid, kinetic and gravitational potential energy.  Planar tree
+    kinematics of :mod:`exodrake.joint_loads`; the frame and whatever moves
+    with it (translating only) through their constant Jacobians.  Agrees with
+    Drake's queries to rounding (tests/test_joint_loads.py)."""
+
+    def __init__(self, walker, ctx, model, ne, probe):
+        from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
+
+        plant = walker.plant
+        self.model, self.ne, self.nq = model, ne, plant.num_positions()
+        self.g = model.gravity_m_s2
+        col = {n: k for k, n in enumerate(model.body_names)}
+        self.shank = {leg: col[f"{leg}_shank_LKM"] for leg in walker.machine.legs}
+        #: Each shank origin's (constant) y in W [m]: the legs' planes.
+        self.shank_y_m = {leg: float(plant.EvalBodyPoseInWorld(
+            ctx, walker.machine.body(f"{leg}_shank_LKM")).translation()[1])
+            for leg in walker.machine.legs}
+        self.p_L9 = {"M": probe.p_L9M, "sole": probe.p_L9So}
+        moving = set(model.body_port_index)
+        W, q0 = plant.world_frame(), plant.GetPositions(ctx)
+        self.q0 = q0.copy()
+        #: Bodies outside the 17 (the frame and what it carries): mass [kg],
+        #: CoM Jacobian (3, nv), CoM position at q0 [m]; they only translate.
+        self.others = []
+        for i in range(1, plant.num_bodies()):
+            body = plant.get_body(BodyIndex(i))
+            if i in moving:
+                continue
+            M = body.CalcSpatialInertiaInBodyFrame(ctx)
+            if M.get_mass() == 0.0:
+                continue
+            com = np.asarray(M.get_com()).reshape(3, 1)
+            Jw = plant.CalcJacobianAngularVelocity(ctx, JacobianWrtVariable.kV,
+                                                   body.body_frame(), W, W)
+            if np.max(np.abs(Jw)) > 0.0:
+                raise ValueError(f"body {body.name()}: rotates; the energy read-out "
+                                 "assumes every body but the 17 only translates")
+            Jv = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV,
+                                                        body.body_frame(), com, W, W)
+            p0 = plant.CalcPointsPositions(ctx, body.body_frame(), com, W)[:, 0]
+            self.others.append((M.get_mass(), Jv, p0))
+        self.I_y = ne.I_cm_y_kg_m2
+
+    def _tree(self, q: np.ndarray, v: np.ndarray) -> dict:
+        from exodrake.joint_loads import _tree_kinematics
+
+        return _tree_kinematics(self.model, q, v, np.zeros_like(v), self.ne.frame_q_index)
+
+    def points(self, q: np.ndarray, v: np.ndarray) -> dict:
+        """(leg, "M" | "sole") -> (p_WP (n, 3) [m], v_WP (n, 3) [m/s], p_L9P in W
+        (n, 3) [m], w_WL9 (n, 3) [rad/s]) at states (q, v) (n, nq / nv)."""
+        k = self._tree(q, v)
+        out = {}
+        for leg, b in self.shank.items():
+            c, s_, w = k["cos"][b], k["sin"][b], k["w"][b]
+            for name, p in self.p_L9.items():
+                r = np.zeros((q.shape[0], 3))
+                r[:, 0], r[:, 1], r[:, 2] = c * p[0] + s_ * p[2], p[1], -s_ * p[0] + c * p[2]
+                pos, vel, omega = r.copy(), np.zeros_like(r), np.zeros_like(r)
+                pos[:, 0] += k["ox"][b]
+                pos[:, 1] += self.shank_y_m[leg]
+                pos[:, 2] += k["oz"][b]
+                vel[:, 0] = k["vx"][b] + w * r[:, 2]
+                vel[:, 2] = k["vz"][b] - w * r[:, 0]
+                omega[:, 1] = w
+                out[(leg, name)] = (pos, vel, r, omega)
+        return out
+
+    def slip_speeds_m_s(self, x: np.ndarray, leg: str, p_W: np.ndarray) -> np.ndarray:
+        """Horizontal speed [m/s] of the shank points at ``p_W`` (m, 3) [m] in W
+        at the states x = [q; v] (m, nx): |(v_x, v_y)| of
+        v_WL9o + w x (p - p_WL9o) (v_y = 0: the machine moves in the x-z plane)."""
+        k = self._tree(x[:, :self.nq], x[:, self.nq:])
+        b = self.shank[leg]
+        return np.abs(k["vx"][b] + k["w"][b] * (p_W[:, 2] - k["oz"][b]))
+
+    def energies_J(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(kinetic, gravitational potential with z = 0 at the ground) [J] at
+        states (q, v): sum of 1/2 m |v_Bcm|^2 + 1/2 I_y w^2 and m g z_Bcm."""
+        k = self._tree(q, v)
+        com = self.model.p_BoBcm_B_m
+        rcx = k["cos"] * com[:, 0:1] + k["sin"] * com[:, 2:3]
+        rcz = -k["sin"] * com[:, 0:1] + k["cos"] * com[:, 2:3]
+        w = k["w"]
+        vcx, vcz = k["vx"] + w * rcz, k["vz"] - w * rcx
+        m = self.model.mass_kg[:, None]
+        ke = np.sum(0.5 * m * (vcx ** 2 + vcz ** 2) + 0.5 * self.I_y[:, None] * w ** 2, axis=0)
+        pe = np.sum(m * self.g * (k["oz"] + rcz), axis=0)
+        for mass, Jv, p0 in self.others:
+            vel = v @ Jv.T
+            ke = ke + 0.5 * mass * np.sum(vel ** 2, axis=1)
+            pe = pe + mass * self.g * (p0[2] + (q - self.q0) @ Jv[2])
+        return ke, pe
+
+
 class WalkRecorder:
-    """Collects a walk's read-outs from a walker's live context: :meth:`step` at
-    every time step, :meth:`row` at the result's rows, :meth:`frame` for the
-    animation; :meth:`result` assembles the :class:`WalkResult`."""
+    """Collects a walk's read-outs: :meth:`advance` after every stretch of time
+    steps the simulator took (from Drake's logs), :meth:`row` at the result's
+    rows (from the live context); :meth:`result` assembles the
+    :class:`WalkResult`."""
 
     def __init__(self, walker, root_context, logs: dict, revolution_period_s: float):
         plant = walker.plant
@@ -279,92 +381,125 @@ class WalkRecorder:
         self.nq = plant.num_positions()
         self.frame_z_index = probe.frame_z.position_start()
         self.reaction_port = plant.get_reaction_forces_output_port()
-        self.accel_port = plant.get_body_spatial_accelerations_output_port()
         self.loads_model = build_joint_load_model(plant, walker.machine, ctx)
-        self.loads = JointLoadRecorder(self.loads_model, self.dt, revolution_period_s,
-                                       plant.GetVelocities(ctx), plant.num_joints())
+        ne = build_newton_euler_model(plant, walker.machine, ctx, self.loads_model, probe.cuts)
+        self.loads = JointLoadRecorder(self.loads_model, ne, self.dt, revolution_period_s,
+                                       plant.GetPositions(ctx), plant.GetVelocities(ctx))
+        self.tree_port = list(self.loads_model.tree_port_index)
+        self.loop_gaps = LoopGaps(self.loads_model, ne)
+        self.widest_gap_cut = ""  # the closure of the last row's largest gap
         self.z0_m = probe.frame_z.get_translation(ctx)
         self.ke0_J = plant.CalcKineticEnergy(ctx)
         self.pe0_J = gravity_potential_energy_J(plant, ctx)
-        #: Wall time in the callbacks [s], by kind: every step, the rows (and
-        #: animation frames), the assembly of the result.
-        self._step_s = 0.0  # (kept apart from seconds_by: the cheapest update)
-        self._seconds_by = {"row": 0.0, "assembly": 0.0}
-        self._state = plant.GetPositionsAndVelocities
-        self._reactions = self.reaction_port.EvalAbstract
+        #: Wall time in the recorder [s], by kind: the stretches of steps, the rows
+        #: (and animation frames), the assembly of the result.
+        self._seconds_by = {"step": 0.0, "row": 0.0, "assembly": 0.0}
         self.steps = 0  # time steps recorded (pushed) so far
+        self._drained_to_s = 0.0  # the logs' samples up to this time are read
+        self._log_objects = None
+        self._u, self._tau_c = [], []  # every step's actuation and contact forces
         self._row_step = []  # step index (0-based, of the pushes) of every row
-        self._rows = {k: [] for k in ("t", "x", "gap", "ke", "pe", "A", "obstacle")}
-        self._points = {(leg, p): ([], [], []) for leg in walker.machine.legs
-                        for p in ("M", "sole")}
+        self._rows = {k: [] for k in ("t", "x", "gap", "obstacle")}
         self._contact = {k: {leg: [] for leg in walker.machine.legs}
-                         for k in ("F", "area", "p_max", "slip")}
+                         for k in ("F", "area", "p_max", "centroid")}
+        self.kinematics = RowKinematics(walker, ctx, self.loads_model, ne, probe)
         self._anim_t, self._anim_q = [], []
 
-    def step(self, t: float) -> np.ndarray:
-        """The step just taken (time ``t`` [s]): pin read-outs into the joint-load
-        buffers.  Returns the state [q; v] after it (for the failure checks), or
-        None, recording nothing, if it is not finite."""
-        t0 = _perf_counter()
-        ctx = self.ctx
-        x = self._state(ctx)
-        if not _isfinite(sum(x.tolist())):  # the caller stops the run on it
-            self._step_s += _perf_counter() - t0
-            return None
-        self.loads.push(t, self._reactions(ctx).Clone(), x)
-        self.steps += 1
-        self._step_s += _perf_counter() - t0
-        return x
+    def drain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The time steps taken since the last call, from Drake's per-step logs
+        (which it then clears): times (k,) [s], states [q; v] after each (k, nx),
+        generalized contact forces (k, nv) [N, N m] and the shaft's actuation
+        (k,) [N m].  Nothing is recorded yet (:meth:`push`)."""
+        t0 = time.perf_counter()
+        if self._log_objects is None:  # the logs live in the context: found once
+            self._log_objects = [self.logs[key].FindMutableLog(self.root)
+                                 for key in ("state", "contact", "actuation")]
+        logs = self._log_objects
+        times = logs[0].sample_times()
+        # Not the t = 0 sample (the first call) nor one already read.
+        first = int(np.searchsorted(times, self._drained_to_s + 0.5 * self.dt))
+        t = np.array(times[first:])  # copies: data() is a view of the log's buffer
+        x, tau_c, u = (np.array(log.data()[:, first:].T) for log in logs)
+        for log in logs:
+            log.Clear()
+        if t.size:
+            self._drained_to_s = float(t[-1])
+        self._seconds_by["step"] += time.perf_counter() - t0
+        return t, x, tau_c, u[:, self.probe.actuator_index]
+
+    def push(self, t: np.ndarray, x: np.ndarray, tau_c: np.ndarray, u: np.ndarray,
+             frame_every_steps: int) -> None:
+        """Record the steps (what :meth:`drain` returned, or its first part, up to
+        a failure); every ``frame_every_steps``-th step's positions are kept for
+        the animation."""
+        t0 = time.perf_counter()
+        self.loads.push(t, x, tau_c, u)
+        self._u.append(u)
+        self._tau_c.append(tau_c)
+        k = np.arange(self.steps + 1, self.steps + 1 + t.size)
+        for i in np.flatnonzero(k % frame_every_steps == 0):
+            self._anim_t.append(float(t[i]))
+            self._anim_q.append(x[i, :self.nq].copy())
+        self.steps += t.size
+        self._seconds_by["step"] += time.perf_counter() - t0
 
     def frame(self, t: float) -> None:
-        """Keep the configuration for the animation."""
+        """Keep the configuration now for the animation."""
         t0 = time.perf_counter()
         self._anim_t.append(t)
         self._anim_q.append(self.plant.GetPositions(self.ctx))
         self._spent("row", t0)
 
-    def row(self, t: float) -> tuple[float, float]:
-        """A row of the result at the step just recorded.  Returns (the largest
-        loop gap [m], the soles' summed slip speed [m/s]) for the checks."""
+    def row(self, t: float) -> float:
+        """A row of the result at the step recorded last (the live context is at
+        it): its state, loop gap and contact surfaces, and every
+        :data:`PORT_ROWS`-th row Drake's reaction port.  The kinematic read-outs
+        (points, energies, slip) follow from the rows' states
+        (:class:`RowKinematics`).  Returns the largest loop gap [m] for the
+        checks."""
         t0 = time.perf_counter()
-        ctx, plant, probe, rows = self.ctx, self.plant, self.probe, self._rows
+        ctx, plant, rows = self.ctx, self.plant, self._rows
         rows["t"].append(t)
-        rows["x"].append(plant.GetPositionsAndVelocities(ctx))
-        gap = probe.loop_gap_m(ctx)
+        x = plant.GetPositionsAndVelocities(ctx)
+        rows["x"].append(x)
+        gaps = self.loop_gaps(x[:self.nq])
+        widest = max(range(len(gaps)), key=gaps.__getitem__)
+        gap, self.widest_gap_cut = gaps[widest], self.loop_gaps.names[widest]
         rows["gap"].append(gap)
-        rows["ke"].append(plant.CalcKineticEnergy(ctx))
-        rows["pe"].append(gravity_potential_energy_J(plant, ctx))
-        accelerations = self.accel_port.Eval(ctx)
-        motion = {leg: probe.shank_motion(ctx, leg, accelerations)
-                  for leg in self.walker.machine.legs}
-        for (leg, p), (P, V, A) in self._points.items():
-            p_W, v_W, a_W = probe.point_motion_W(motion[leg],
-                                                 probe.p_L9M if p == "M" else probe.p_L9So)
-            P.append(p_W)
-            V.append(v_W)
-            A.append(a_W)
-        self.loads.mark_row()
+        if len(rows["t"]) % PORT_ROWS == 1 or PORT_ROWS == 1:
+            reactions = self.reaction_port.Eval(ctx)
+            self.loads.row_port([reactions[i].translational() for i in self.tree_port])
+        else:
+            self.loads.row_port(None)
         self._row_step.append(self.steps - 1)
-        rows["A"].append([accelerations[i].get_coeffs()
-                          for i in self.loads_model.body_port_index])
-        contact, from_obstacle = probe.contact(ctx)
+        contact, from_obstacle = self.probe.contact(ctx)
         rows["obstacle"].append(from_obstacle)
-        slip_total = 0.0
+        c = self._contact
         for leg, (F, area, p_max, centroid) in contact.items():
-            c = self._contact
             c["F"][leg].append(F)
             c["area"][leg].append(area)
             c["p_max"][leg].append(p_max)
-            if centroid is None:
-                slip = 0.0
-            else:
-                p_L9 = motion[leg][0].inverse() @ centroid
-                v = probe.point_motion_W(motion[leg], p_L9)[1]
-                slip = float(np.hypot(v[0], v[1]))
-            c["slip"][leg].append(slip)
-            slip_total += slip
+            c["centroid"][leg].append(centroid)
         self._spent("row", t0)
-        return gap, slip_total
+        return gap
+
+    def slip_speeds_m_s(self, first_row: int = 0, end_row: int | None = None) -> dict:
+        """Per leg: the sole's slip speed at its contact centroid (horizontal, 0
+        when not in contact) [m/s] at the rows first_row..end_row."""
+        t0 = time.perf_counter()
+        end = self.rows if end_row is None else end_row
+        X = np.array(self._rows["x"][first_row:end], dtype=float).reshape(end - first_row, -1)
+        out = {}
+        for leg, centroids in self._contact["centroid"].items():
+            mine = centroids[first_row:end]
+            speed = np.zeros(len(mine))
+            at = [i for i, c in enumerate(mine) if c is not None]
+            if at:
+                speed[at] = self.kinematics.slip_speeds_m_s(
+                    X[at], leg, np.array([mine[i] for i in at], dtype=float))
+            out[leg] = speed
+        self._spent("row", t0)
+        return out
 
     def _spent(self, kind: str, t0: float) -> None:
         self._seconds_by[kind] += time.perf_counter() - t0
@@ -373,7 +508,7 @@ class WalkRecorder:
     def seconds_by(self) -> dict:
         """Wall time in the callbacks [s], by kind: every step, the rows (and
         animation frames), the assembly of the result."""
-        return {"step": self._step_s, **self._seconds_by}
+        return dict(self._seconds_by)
 
     @property
     def seconds(self) -> float:
@@ -383,6 +518,13 @@ class WalkRecorder:
     @property
     def rows(self) -> int:
         return len(self._rows["t"])
+
+    def _row_start_states(self, q: np.ndarray, v: np.ndarray) -> tuple:
+        """(q0, v0) at the start of each row's step (the momentum check, like
+        Drake's discrete ports, evaluates there): the previous step's state."""
+        q0, v0 = self.loads.row_start_states()
+        n = q.shape[0]
+        return q0[:n], v0[:n]
 
     def result(self, wall_time_s: float, steps_taken: int, upper_body_mass_kg: float
                ) -> WalkResult:
@@ -406,30 +548,40 @@ class WalkRecorder:
                       for j, name in enumerate(model.joint_names)}
         contact = {k: arr(v_)[:n].reshape(n, 3) for k, v_ in self._contact["F"].items()}
         peak_force = max((p["F_N"] for p in recorded.peak.values()), default=0.0)
-        inputs = {"A": arr(rows["A"]).reshape(n, len(model.body_names), 6), "q": q, "v": v}
-        balance = momentum_balance(model, arr(rows["t"]), F_W, contact, inputs["A"], q, v,
-                                   peak_force)
-        # Work integrals over every step from Drake's logs (the first sample of a
-        # log is the one published at initialization, t = 0, which the running
-        # sum starts after).
+        A_rows = recorded.row_A_W[:n]
+        q0, v0 = self._row_start_states(q, v)
+        at = recorded.port_rows[recorded.port_rows < n]
+        inputs = {"rows": at, "A": A_rows[at], "q": q0[at], "v": v0[at],
+                  "F_W": recorded.port_row_F_W[:at.size]}
+        balance = momentum_balance(model, arr(rows["t"])[at], inputs["F_W"],
+                                   {leg: f[at] for leg, f in contact.items()},
+                                   inputs["A"], inputs["q"], inputs["v"], peak_force)
+        # The rows' kinematics from their states; the points' accelerations from
+        # the shank's (JL3): a_WP = a_WL9o + alpha x p + w x (w x p), p = R_WL9 p_L9P.
+        points = self.kinematics.points(q, v)
+        ke, pe = self.kinematics.energies_J(q, v)
+        col = self.kinematics.shank
+        accel = {}
+        for (leg, p), (_, _, r, w) in points.items():
+            A = A_rows[:, col[leg]]
+            accel[(leg, p)] = A[:, 3:] + np.cross(A[:, :3], r) + np.cross(w, np.cross(w, r))
+        slip = self.slip_speeds_m_s(0, n)
+        # Work integrals over every step (Drake's logs, in step order).
         steps = np.array(self._row_step, dtype=int)
-        act_log = self.logs["actuation"].FindLog(self.root)
-        contact_log = self.logs["contact"].FindLog(self.root)
-        first = int(np.searchsorted(act_log.sample_times(), 0.0, side="right"))
-        end = first + self.steps
+        u_steps = np.concatenate(self._u) if self._u else np.zeros(0)
+        tau_steps = np.concatenate(self._tau_c) if self._tau_c else \
+            np.zeros((0, self.plant.num_velocities()))
         V_steps = self.loads.step_velocities()
-        w_shaft = cumulative_work_J(act_log.data()[probe.actuator_index, first:end],
-                                    V_steps[:, probe.crank.velocity_start()], self.dt)
-        w_contact = cumulative_work_J(np.ascontiguousarray(contact_log.data()[:, first:end].T),
-                                      V_steps, self.dt)
-        torque = act_log.data()[probe.actuator_index, first:end][steps]
+        w_shaft = cumulative_work_J(u_steps, V_steps[:, probe.crank.velocity_start()], self.dt)
+        w_contact = cumulative_work_J(np.ascontiguousarray(tau_steps), V_steps, self.dt)
+        torque = u_steps[steps]
         z = q[:, probe.frame_z.position_start()]
         out = WalkResult(
             time_s=arr(rows["t"]), frame_x_m=q[:, probe.frame_x.position_start()].copy(),
             frame_z_m=z.copy(), frame_vx_m_s=v[:, probe.frame_x.velocity_start()].copy(),
-            p_WP_W={k: arr(p[0])[:n] for k, p in self._points.items()},
-            v_WP_W={k: arr(p[1])[:n] for k, p in self._points.items()},
-            a_WP_W={k: arr(p[2])[:n] for k, p in self._points.items()},
+            p_WP_W={k: p[0] for k, p in points.items()},
+            v_WP_W={k: p[1] for k, p in points.items()},
+            a_WP_W=accel,
             crank_angle_rad=q[:, probe.crank.position_start()].copy(),
             crank_speed_rad_s=v[:, probe.crank.velocity_start()].copy(),
             crank_torque_Nm=arr(torque),
@@ -438,9 +590,9 @@ class WalkRecorder:
             obstacle_contact_F_W=arr(rows["obstacle"])[:n].reshape(n, 3),
             contact_area_m2={k: arr(a)[:n] for k, a in self._contact["area"].items()},
             contact_peak_pressure_Pa={k: arr(p)[:n] for k, p in self._contact["p_max"].items()},
-            slip_speed_m_s={k: arr(s)[:n] for k, s in self._contact["slip"].items()},
-            loop_gap_m=arr(rows["gap"]), kinetic_energy_J=arr(rows["ke"]),
-            potential_energy_J=arr(rows["pe"]), initial_kinetic_energy_J=self.ke0_J,
+            slip_speed_m_s=slip,
+            loop_gap_m=arr(rows["gap"]), kinetic_energy_J=ke,
+            potential_energy_J=pe, initial_kinetic_energy_J=self.ke0_J,
             initial_potential_energy_J=self.pe0_J, shaft_work_J=w_shaft[steps],
             contact_work_J=w_contact[steps],
             harness_work_J=walker.harness_force_N * (z - self.z0_m),

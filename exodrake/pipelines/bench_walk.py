@@ -5,12 +5,14 @@ this process and reports:
 
 - ``real_time_factor``: simulated seconds per wall second of the time stepping
   (target >= 3, :data:`REAL_TIME_FACTOR_TARGET`);
-- ``recorder_share``: the wall time spent in the recorder's callbacks (every
-  step, every row, :mod:`exodrake.walk_recorder`) and in assembling the result,
-  over the run's whole wall time (``WalkResult.run_wall_time_s``), measured with
-  ``time.perf_counter`` around each callback (target <= 0.10, issue #12,
-  :data:`RECORDER_SHARE_TARGET`), and its parts ``recorder_step_s``,
-  ``recorder_row_s``, ``recorder_assembly_s``;
+- ``recorder_share``: the wall time spent in the recorder (:mod:`exodrake.walk_recorder`:
+  reading and processing the steps' logs at each row, the rows' live read-outs,
+  assembling the result) over the run's whole wall time
+  (``WalkResult.run_wall_time_s``), measured with ``time.perf_counter`` around
+  each part (target <= 0.10, issue #12, :data:`RECORDER_SHARE_TARGET`), and its
+  parts ``recorder_step_s`` (the steps: logs, Newton-Euler, peaks),
+  ``recorder_row_s``, ``recorder_assembly_s``.  There is no Python per time step;
+  the simulator's own loop between the rows is the rest;
 - ``peak_rss_mb``: the process's peak resident memory (``ru_maxrss``) [MB].
 
 A missed target is printed as missed; nothing is tuned to the measurement.  The
@@ -78,7 +80,7 @@ def format_walk(r: dict) -> str:
         f"{r['real_time_factor_target']:g}: {verdict(r['real_time_factor_target_met'])})",
         f"  recorder_share = {r['recorder_share']:.3f} (target <= "
         f"{r['recorder_share_target']:g}: {verdict(r['recorder_share_target_met'])}): "
-        f"{r['recorder_step_s'] * us:.1f} us a step at every step, rows "
+        f"the steps' logs and forces {r['recorder_step_s'] * us:.1f} us a step, rows "
         f"{r['recorder_row_s'] * us:.1f} us a step, assembly {r['recorder_assembly_s']:.2f} s",
         f"  peak memory (ru_maxrss): {r['peak_rss_mb']:.0f} MB",
     ])

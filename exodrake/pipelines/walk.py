@@ -41,8 +41,11 @@ nothing is left behind):
   with each one's time and the peaks of |Fx| and |Fz|; ``bearings.<joint>``
   (exodrake.bearings: the bearings named in ``--limits``, ``s0``,
   ``equivalent_load_N``, ``oscillation_angle_deg``, ``L10_h`` in hours of
-  walking, ...); ``momentum_balance`` (every body's recorded forces against its
-  momentum change, tolerance 1 % of the peak pin force); peak contact pressure,
+  walking, ...); ``momentum_balance`` (Drake's port forces against every
+  body's momentum change, tolerance 1 % of the peak pin force);
+  ``pin_force_routes`` (the per-step Newton-Euler pin forces that every force
+  figure comes from, against Drake's reaction port at every 4th row, and the
+  Newton-Euler shaft torque against the net actuation); peak contact pressure,
   largest loop gap, the energy budget, the quasi-static weight balance (nominal
   walks), the paper's figures beside ours, the resolved configuration and
   provenance; with ``--hazard``, ``hazard``: the case, where and when it acts,

@@ -219,6 +219,8 @@ class WalkFigures:
     peak_force_20ms_mean_N: dict = dataclasses.field(default_factory=dict)  # joint -> [N]
     force_p95_N: dict = dataclasses.field(default_factory=dict)  # joint -> [N]
     momentum_balance: dict = dataclasses.field(default_factory=dict)  # exodrake.simulation
+    #: The per-step Newton-Euler pin forces against Drake's port (joint_loads).
+    pin_force_routes: dict = dataclasses.field(default_factory=dict)  # [-], [N m]
     peak_crank_torque_Nm: float | None = None  # [N m]
     peak_crank_power_W: float | None = None  # [W]
     peak_contact_pressure_Pa: float | None = None  # [Pa]

@@ -98,6 +98,19 @@ def walk_checks(walk_summary: dict) -> list[Check]:
         note=f"worst body {balance.get('worst_body', '?')} at t = "
              f"{balance.get('worst_time_s', float('nan')):.3f} s; the cut forces are "
              "defined on " + ", ".join(balance.get("bodies_defining_cut_forces", []))))
+    routes = walk_summary.get("pin_force_routes", {})
+    out.append(bound_check(
+        "walking: every step's Newton-Euler pin forces vs Drake's reaction port / joint peak",
+        routes.get("max_difference_relative"), routes.get("tolerance_relative", 1e-3), "-",
+        "walk: pin_force_routes.max_difference_relative",
+        note=f"at {routes.get('rows_compared', 0)} rows; worst {routes.get('worst_joint', '?')}"
+             f" at t = {routes.get('worst_time_s', float('nan')):.3f} s; SAP's residual, which "
+             "the port carries as torques about the free pin axes"))
+    out.append(bound_check(
+        "walking: Newton-Euler shaft torque vs the net actuation / largest actuation",
+        routes.get("shaft_torque_max_difference_relative"),
+        routes.get("shaft_torque_tolerance_relative", 1e-2), "-",
+        "walk: pin_force_routes.shaft_torque_max_difference_relative"))
     res = walk_summary.get("energy_budget", {}).get("residual_relative")
     out.append(bound_check("walking: energy budget residual / energy that flowed",
                            None if res is None else abs(res),
