@@ -7,6 +7,7 @@ hashed and ``git`` of the source tree; nothing here prints.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.metadata
 import json
@@ -60,6 +61,20 @@ def git_commit() -> str:
 def file_sha256(path: str | Path) -> str:
     """sha256 (hex) of a file's bytes, e.g. the geometry file a stage read."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def source_sha256() -> str:
+    """sha256 of exodrake's own source: every file of the installed package
+    (``exodrake/``, not its ``__pycache__``), paths and bytes in sorted order.
+    The study cache keys on it, so an edit of the code is a new cache entry."""
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.is_file()
+                       and "__pycache__" not in p.parts and p.suffix != ".pyc"):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0")
+        digest.update(hashlib.sha256(path.read_bytes()).digest())
+    return digest.hexdigest()
 
 
 def config_hash(config: dict) -> str:

@@ -32,16 +32,17 @@ The cache
 ---------
 A case's results are stored under the sha256 of its scenario
 (:func:`exodrake.scenario.scenario_hash`: values, the geometry's and limits'
-values, exodrake and Drake versions) in ``CACHE/<hash>/``: ``result.json``
+values, exodrake and Drake versions) and of exodrake's source
+(:func:`exodrake.provenance.source_sha256`) in ``CACHE/<key>/``: ``result.json``
 (status, every figure of its summary.json, the error if it failed) and
 ``report/`` (its full report).  The default ``CACHE`` is ``.exodrake-cache``
 beside the study's output folder; it lives outside the output folder, which is
 written atomically, so an interrupted study keeps every finished case and a
 rerun computes only what is missing.  A case that fails (bad geometry, a
 diverging walk) is stored as failed with its error and is not retried; a
-worker lost under a case is not stored, so the case is computed again.  The
-cache does not know about edits to the code within one exodrake version: delete
-it (or give a new ``--cache``) after changing the physics.
+worker lost under a case is not stored, so the case is computed again.  An edit
+of exodrake's code makes every case new (entries of other code stay in the
+folder until it is deleted).
 """
 
 import dataclasses
@@ -110,6 +111,17 @@ class Case:
     parameters: dict  # dotted field -> value set
     config: object  # the scenario (ReportConfig)
     sha256: str  # scenario_hash(config)
+
+    @property
+    def cache_key(self) -> str:
+        """The case's folder in the cache: its scenario and exodrake's source
+        (:func:`exodrake.provenance.source_sha256`), so results of other code are
+        never reused."""
+        import hashlib
+
+        from exodrake.provenance import source_sha256
+
+        return hashlib.sha256(f"{self.sha256}:{source_sha256()}".encode()).hexdigest()
 
 
 # ---------------------------------------------------------------------------
@@ -342,11 +354,11 @@ def compute_cases(cases: list[Case], cache_dir: Path, *, workers=None, scheduler
     stream = progress_stream or sys.stderr
     results, todo = {}, {}
     for case in cases:
-        stored = cache_dir / case.sha256 / "result.json"
+        stored = cache_dir / case.cache_key / "result.json"
         if stored.is_file():
             results[case.case_id] = json.loads(stored.read_text())
         else:
-            todo.setdefault(case.sha256, []).append(case)  # equal scenarios run once
+            todo.setdefault(case.cache_key, []).append(case)  # equal scenarios run once
     cached = len(cases) - sum(len(v) for v in todo.values())
     print(f"exodrake study: {len(cases)} cases, {cached} in the cache ({cache_dir}), "
           f"{len(todo)} to compute", file=stream, flush=True)
@@ -439,7 +451,7 @@ def run_study(study: StudyConfig, *, out_dir, cache_dir=None, workers=None, sche
         worst = worst_cases(table, figures)
         for case_id in sorted(set(worst.values())):
             case = next(c for c in cases if c.case_id == case_id)
-            src = cache_dir.resolve() / case.sha256 / "report"
+            src = cache_dir.resolve() / case.cache_key / "report"
             if src.is_dir():
                 shutil.copytree(src, tmp / "cases" / case_id)
         summary = {
@@ -459,7 +471,7 @@ def run_study(study: StudyConfig, *, out_dir, cache_dir=None, workers=None, sche
                           "out of results.csv",
                   "study_wall_time_s": wall_s, **engine, **counts, "case_wall_time_s": {}}
         for case in cases:
-            t = cache_dir.resolve() / case.sha256 / "timing.json"
+            t = cache_dir.resolve() / case.cache_key / "timing.json"
             if t.is_file():
                 timing["case_wall_time_s"][case.case_id] = json.loads(
                     t.read_text())["wall_time_s"]

@@ -30,7 +30,8 @@ from exodrake.geometry import REPO_ROOT
 from exodrake.outputs import UsageError
 from exodrake.scenario import dump_scenario, load_scenario, scenario_hash, with_field
 from exodrake.study import (
-    Design, Parameter, StudyConfig, design_points, load_study, run_study, study_cases)
+    Design, Parameter, StudyConfig, compute_cases, design_points, load_study, run_study,
+    study_cases)
 
 SMOKE = REPO_ROOT / "analyses" / "studies" / "smoke.yaml"
 STUDIES = sorted((REPO_ROOT / "analyses" / "studies").glob("*.yaml"))
@@ -246,7 +247,7 @@ def test_report_scenario_reproduces_a_case_byte_for_byte(local, tmp_path):
     `exodrake report --scenario` of it, in this process, writes the same bytes."""
     root, _ = local
     case = study_cases(load_study(SMOKE))[0]
-    original = root / "cache-local" / case.sha256 / "report"
+    original = root / "cache-local" / case.cache_key / "report"
     first = tmp_path / "first"
     shutil.copytree(original, first)
     assert exit_status(["report", "--scenario", str(first / "scenario.yaml"),
@@ -310,7 +311,7 @@ def test_interrupt_then_resume_recomputes_nothing_already_done(local):
     # What an earlier interrupted run left: two finished cases.
     cases = study_cases(load_study(SMOKE))
     for case in cases[:2]:
-        shutil.copytree(root / "cache-local" / case.sha256, cache / case.sha256)
+        shutil.copytree(root / "cache-local" / case.cache_key, cache / case.cache_key)
     out = root / "resumed"
     proc = subprocess.Popen(
         [sys.executable, "-m", "exodrake.cli", "study", str(SMOKE), "--workers", "2",
@@ -403,3 +404,26 @@ def test_an_error_of_the_worker_environment_is_not_cached(tmp_path, monkeypatch)
     assert result["status"] == "failed"
     assert "ImportError" in result["error"] and "not cached" in result["error"]
     assert not (tmp_path / "case" / "result.json").exists()
+
+
+def test_the_cache_is_keyed_by_the_source_too(tmp_path, monkeypatch):
+    """A case's cache folder follows its scenario and exodrake's source: the same
+    scenario under an edited exodrake is a new entry, so a stored result of other
+    code is not read (a cached result planted under the old key is ignored)."""
+    from exodrake import provenance
+
+    case = study_cases(load_study(SMOKE))[0]
+    key = case.cache_key
+    assert key == case.cache_key and key != case.sha256 and len(key) == 64
+    planted = tmp_path / key / "result.json"
+    planted.parent.mkdir(parents=True)
+    planted.write_text('{"status": "ok", "figures": {"stale": 1.0}}')
+    monkeypatch.setattr(provenance, "source_sha256", lambda: "an edited exodrake")
+    assert case.cache_key != key
+    ran = []
+    monkeypatch.setattr("exodrake.study.parallel_map",
+                        lambda fn, args, **kw: ran.extend(args))
+    results, counts = compute_cases([case], tmp_path, workers=1)
+    assert counts == {"cached": 0, "computed": 1, "lost": 0}
+    assert ran and ran[0][1] == str(tmp_path.resolve() / case.cache_key)
+
