@@ -330,3 +330,19 @@ def test_sweep_range_includes_stop():
     assert patient_masses("40:140:10") == [40.0 + 10 * k for k in range(11)]
     assert patient_masses("75") == [75.0]
     assert patient_masses("40:45:10") == [40.0]
+
+
+def test_the_dynamics_folder_reruns_from_its_scenario(report_dir, tmp_path):
+    """The report's dynamics folder records the report's scenario (not the stage's
+    own settings): `exodrake dynamics --scenario` of it writes the same summary.json
+    and dynamics.csv (moved up to the report's folder) byte for byte."""
+    from exodrake.scenario import load_scenario
+
+    scenario = report_dir / "dynamics" / "scenario.yaml"
+    assert "exodrake dynamics --scenario" in scenario.read_text()
+    assert load_scenario(scenario).patient_id == HOSTILE_ID
+    out = tmp_path / "rerun"
+    assert main(["dynamics", "--scenario", str(scenario), "--out", str(out)]) == 0
+    assert (out / "summary.json").read_bytes() == \
+        (report_dir / "dynamics" / "summary.json").read_bytes()
+    assert (out / "dynamics.csv").read_bytes() == (report_dir / "dynamics.csv").read_bytes()

@@ -271,7 +271,7 @@ def run(*, config: ReportConfig, out_dir: str | Path, progress_stream=None,
 
         # Stage 2: inverse dynamics, frame fixed.
         steps.start("dynamics (frame fixed)")
-        dyn = stages.run_dynamics_stage(stage_config, tmp / "dynamics")
+        dyn = stages.run_dynamics_stage(stage_config, tmp / "dynamics", scenario=config)
         steps.done(dyn.status)
 
         # Stage 3: walking on the floor.

@@ -41,8 +41,11 @@ def run_kinematics_stage(config, folder: Path) -> StageResult:
     return StageResult("done", summary, folder, KinematicsFigures.from_summary(summary))
 
 
-def run_dynamics_stage(config, folder: Path) -> StageResult:
-    """``exodrake dynamics`` for the report's patient, into ``folder``."""
+def run_dynamics_stage(config, folder: Path, scenario=None) -> StageResult:
+    """``exodrake dynamics`` for the report's patient, into ``folder``;
+    ``scenario`` (the report's own, before any toleranced geometry file was
+    written for the stages) is what its scenario.yaml records, so
+    ``exodrake dynamics --scenario`` of it reruns the stage."""
     from exodrake.pipelines import dynamics
 
     def progress(message):
@@ -50,7 +53,8 @@ def run_dynamics_stage(config, folder: Path) -> StageResult:
 
     from exodrake.scenario import dynamics_arguments
 
-    result = dynamics.run(**dynamics_arguments(config), out_dir=folder, progress=progress)
+    result = dynamics.run(**dynamics_arguments(config), out_dir=folder, progress=progress,
+                          scenario=scenario)
     table = as_written(dynamics.dynamics_table(result.result))
     figures = DynamicsFigures.from_run(result.summary, table)
     return StageResult("done", result.summary, folder, figures, kind="fixed")
