@@ -2,7 +2,7 @@
 Drake's reaction-forces port at every step?  (Issue #12 item 3: the recorder's
 share of a walk's wall time.)  Measured answer: not to 1e-9 of Drake's port, but
 to SAP's residual, 1.1e-4 of the peaks, for the reason below; exodrake now does
-so (``exodrake.joint_loads.newton_euler_joint_forces``, the same equations
+so (``exodrake.walk_pin_forces.newton_euler_joint_forces``, the same equations
 solved block by block, equal to :func:`solve_pins` to 1e-15,
 tests/test_joint_loads.py) and compares with the port at the rows.  This script
 is the dense 51-equation reference and the diagnosis of the difference.

@@ -239,15 +239,7 @@ def simulate_walk(geometry: LegGeometry, config: WalkConfig, *,
     # finds the height) or, for that standing run itself, as placed.
     walker = build_walker(geometry, config, desired_crank_speed_rad_s=desired_crank_speed_rad_s)
     dt = config.time_step_s
-    root = walker.diagram.CreateDefaultContext()
-    if desired_crank_speed_rad_s is None:
-        stand = simulate_walk(geometry, dataclasses.replace(
-            config, duration_s=SETTLE_TIME_S), desired_crank_speed_rad_s=0.0,
-            gap_limit_m=gap_limit_m)
-        set_initial_state(walker, root, config.crank_speed_rad_s,
-                          frame_z_m=float(stand.frame_z_m[-1]))
-    else:
-        set_initial_state(walker, root, desired_crank_speed_rad_s)
+    root = _start(walker, geometry, config, desired_crank_speed_rad_s, gap_limit_m)
 
     # What is recorded (every step, every row, every animation frame) and when
     # the run stops.
@@ -274,24 +266,6 @@ def simulate_walk(geometry: LegGeometry, config: WalkConfig, *,
     failure = None  # (time [s], cause)
     last_progress = 0.0
 
-    def take_steps(last_is_row: bool) -> tuple[float, str] | None:
-        """Record the steps since the last stop, up to the first failing one (as
-        a per-step check would have stopped there).  The revolution check of the
-        last step waits for its row when it is one (a row's slip counts first)."""
-        t, x, tau_c, u = recorder.drain()
-        bad = checks.steps(x) if t.size else None
-        end = t.size if bad is None else bad[0]  # steps before the failing one
-        for i in range(end - 1 if bad is None and last_is_row else end):
-            cause = checks.revolution(t[i], x[i, checks.ix])
-            if cause is not None:
-                recorder.push(t[:i + 1], x[:i + 1], tau_c[:i + 1], u[:i + 1],
-                              steps_per_frame)
-                return float(t[i]), cause
-        if bad is not None and "NaN" not in bad[1]:
-            end += 1  # a state through the floor is still recorded
-        recorder.push(t[:end], x[:end], tau_c[:end], u[:end], steps_per_frame)
-        return (float(t[bad[0]]), bad[1]) if bad is not None else None
-
     try:
         simulator.Initialize()
         recorder.frame(0.0)
@@ -301,7 +275,7 @@ def simulate_walk(geometry: LegGeometry, config: WalkConfig, *,
             simulator.AdvanceTo(stop * dt)
             t_now = root.get_time()
             is_row = stop % steps_per_sample == 0 or stop == n_steps
-            failure = take_steps(is_row)
+            failure = _record_steps(recorder, checks, is_row, steps_per_frame)
             if failure is None and is_row:
                 cause = checks.row(recorder.row(t_now))
                 cause = cause or checks.revolution(
@@ -319,19 +293,62 @@ def simulate_walk(geometry: LegGeometry, config: WalkConfig, *,
                 if progress is not None:
                     progress(t_now, config.duration_s)
     except RuntimeError as e:
-        failure = take_steps(False) or (root.get_time(), f"solver failure: {e}")
+        failure = _record_steps(recorder, checks, False, steps_per_frame) or \
+            (root.get_time(), f"solver failure: {e}")
     wall = time.perf_counter() - wall0
     if failure is not None:
-        partial = None
-        if recorder.rows:
-            try:
-                partial = recorder.result(time.perf_counter() - wall0, recorder.steps, upper)
-            except Exception:  # a broken state must not hide the cause  # noqa: BLE001
-                partial = None
-        raise WalkDiverged(*failure, partial) from None
+        raise WalkDiverged(*failure, _partial(recorder, wall, upper)) from None
     out = recorder.result(wall, recorder.steps, upper)
     out.run_wall_time_s = time.perf_counter() - wall0
     return out
+
+
+def _start(walker: Walker, geometry: LegGeometry, config: WalkConfig,
+           desired_crank_speed_rad_s: float | None, gap_limit_m: float | None):
+    """The walker's root context at its initial state: standing on the soles (a
+    short standing run, crank held, finds the height) or, for that standing run
+    itself, as placed."""
+    root = walker.diagram.CreateDefaultContext()
+    if desired_crank_speed_rad_s is None:
+        stand = simulate_walk(geometry, dataclasses.replace(
+            config, duration_s=SETTLE_TIME_S), desired_crank_speed_rad_s=0.0,
+            gap_limit_m=gap_limit_m)
+        set_initial_state(walker, root, config.crank_speed_rad_s,
+                          frame_z_m=float(stand.frame_z_m[-1]))
+    else:
+        set_initial_state(walker, root, desired_crank_speed_rad_s)
+    return root
+
+
+def _partial(recorder: WalkRecorder, wall_s: float, upper_kg: float):
+    """What was recorded up to a failure (None if nothing, or if it cannot be
+    assembled: a broken state must not hide the cause)."""
+    if not recorder.rows:
+        return None
+    try:
+        return recorder.result(wall_s, recorder.steps, upper_kg)
+    except Exception:  # noqa: BLE001
+        return None
+
+
+def _record_steps(recorder: WalkRecorder, checks: StopChecks, last_is_row: bool,
+                  steps_per_frame: int) -> tuple[float, str] | None:
+    """Record the time steps since the last stop, up to the first failing one (as
+    a per-step check would have stopped there): (its time [s], the cause) or
+    None.  The revolution check of the last step waits for its row when it is
+    one (a row's slip counts first)."""
+    t, x, tau_c, u = recorder.drain()
+    bad = checks.steps(x) if t.size else None
+    end = t.size if bad is None else bad[0]  # steps before the failing one
+    for i in range(end - 1 if bad is None and last_is_row else end):
+        cause = checks.revolution(t[i], x[i, checks.ix])
+        if cause is not None:
+            recorder.push(t[:i + 1], x[:i + 1], tau_c[:i + 1], u[:i + 1], steps_per_frame)
+            return float(t[i]), cause
+    if bad is not None and "NaN" not in bad[1]:
+        end += 1  # a state through the floor is still recorded
+    recorder.push(t[:end], x[:end], tau_c[:end], u[:end], steps_per_frame)
+    return (float(t[bad[0]]), bad[1]) if bad is not None else None
 
 
 def _timed_changes(walker: Walker, root_context, desired_crank_speed_rad_s):

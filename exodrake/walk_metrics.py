@@ -30,6 +30,8 @@ import numpy as np
 from exodrake import bearings as iso281
 from exodrake.dynamics import JOINT_NAMES
 from exodrake.joint_loads import MOVING_AVERAGE_WINDOW_S, robust_figures
+from exodrake.walk_pin_forces import (ROUTE_AGREEMENT_TOLERANCE,
+                                      SHAFT_TORQUE_AGREEMENT_TOLERANCE)
 from exodrake.walk_config import BALL_GAP_TOLERANCE_M
 
 if TYPE_CHECKING:
@@ -47,12 +49,17 @@ ENERGY_RESIDUAL_TOLERANCE = 0.02
 #: The walk's checks and their tolerances, in one table (the summary's
 #: ``checks`` and exodrake.reporting.stage_checks both read it): the loop gap
 #: (issue #4 item 7; the simulation's ball-constraint tolerance), the vertical
-#: contact force against the weight carried, the momentum balance when the
-#: summary does not state it, the work-energy residual.
+#: contact force against the weight carried, the momentum balance and the two
+#: pin-force routes when the summary does not state them, the work-energy residual.
 WALK_TOLERANCES = {
     "max_loop_gap_m": BALL_GAP_TOLERANCE_M,  # largest loop-closure gap, 1e-5 [m]
     "weight_balance_relative": 0.02,  # vertical contact force vs weight carried [-]
     "momentum_balance_relative": 0.01,  # when the summary does not state it [-]
+    # The per-step Newton-Euler pin forces against Drake's port / the joint's
+    # peak, and the Newton-Euler shaft torque against the net actuation / the
+    # largest actuation, when the summary does not state them (walk_pin_forces).
+    "pin_force_routes_relative": ROUTE_AGREEMENT_TOLERANCE,  # [-]
+    "shaft_torque_routes_relative": SHAFT_TORQUE_AGREEMENT_TOLERANCE,  # [-]
     "energy_residual_relative": ENERGY_RESIDUAL_TOLERANCE,  # [-]
 }
 #: The paper's walking figures (section 4, Fig. 7).

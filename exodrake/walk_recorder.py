@@ -13,14 +13,14 @@ its target is at most 10 %):
   them at every step.  The simulator runs from row to row on its own; at each
   row :meth:`WalkRecorder.drain` takes the steps since the last one from the
   logs (and clears them).  Every step's pin forces then come from those
-  vectors by Newton-Euler (:mod:`exodrake.joint_loads`, a chunk of steps at a
-  time); the shaft and contact work integrals are cumulative sums over the
+  vectors by Newton-Euler (:mod:`exodrake.walk_pin_forces`, a chunk of steps at
+  a time); the shaft and contact work integrals are cumulative sums over the
   same steps (:func:`cumulative_work_J`).
 * **At the rows (every ``sample_period_s``), live.**  The state, the loop gap
-  (plain floats, :class:`exodrake.joint_loads.LoopGaps`), the contact
+  (plain floats, :class:`exodrake.walk_pin_forces.LoopGaps`), the contact
   surfaces (they exist only during their step) and, every ``PORT_ROWS``-th
   row, Drake's reaction port: the independent route the Newton-Euler forces
-  are compared with (:class:`exodrake.joint_loads.RouteAgreement`) and the
+  are compared with (:class:`exodrake.walk_pin_forces.RouteAgreement`) and the
   forces the momentum check balances.
 * **From the rows' states (numpy, vectorised).**  Points of the soles, their
   velocities and accelerations, energies and slip speeds
@@ -28,6 +28,10 @@ its target is at most 10 %):
 
 :attr:`WalkRecorder.seconds` is the wall time spent in all of this (``exodrake
 bench walk`` reports it as ``recorder_share``).
+
+Length (issue #12): about 610 lines, a quarter of them :class:`WalkResult`'s
+documented fields; the result, the probe, the rows' kinematics and the recorder
+are read together (what a walk keeps, and where each piece comes from).
 """
 
 from __future__ import annotations
@@ -39,9 +43,10 @@ import time
 import numpy as np
 
 from exodrake.geometry import y_rotation
-from exodrake.joint_loads import (JointLoadRecorder, JointLoads, LoopGaps, MomentumBalance,
-                                  build_joint_load_model, build_newton_euler_model,
+from exodrake.joint_loads import (MomentumBalance, build_joint_load_model,
                                   momentum_balance)
+from exodrake.walk_pin_forces import (JointLoadRecorder, JointLoads, LoopGaps,
+                                      build_newton_euler_model)
 from exodrake.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, SOLE_WIDTH_M,
                                       link_local_points, sole_pose)
 from exodrake.loop_kinematics import loop_cut_points, loop_gap_queries, loop_gaps_W
@@ -263,7 +268,7 @@ class WalkResult:
 #: Drake's reaction port is read at every PORT_ROWS-th row of the result (the
 #: first, then every 20 ms at the default 5 ms rows): the independent route the
 #: per-step Newton-Euler forces are compared with, and the forces the momentum
-#: check balances (:class:`exodrake.joint_loads.RouteAgreement`).
+#: check balances (:class:`exodrake.walk_pin_forces.RouteAgreement`).
 PORT_ROWS = 4
 
 
@@ -315,9 +320,9 @@ class RowKinematics:
         self.I_y = ne.I_cm_y_kg_m2
 
     def _tree(self, q: np.ndarray, v: np.ndarray) -> dict:
-        from exodrake.joint_loads import _tree_kinematics
+        from exodrake.joint_loads import tree_kinematics
 
-        return _tree_kinematics(self.model, q, v, np.zeros_like(v), self.ne.frame_q_index)
+        return tree_kinematics(self.model, q, v, np.zeros_like(v), self.ne.frame_q_index)
 
     def points(self, q: np.ndarray, v: np.ndarray) -> dict:
         """(leg, "M" | "sole") -> (p_WP (n, 3) [m], v_WP (n, 3) [m/s], p_L9P in W

@@ -1,5 +1,5 @@
-"""Every pin's force while walking (exodrake.joint_loads, issue #9 item 1, issue
-#12 item 3): the per-step Newton-Euler forces against the dense solve and
+"""Every pin's force while walking (exodrake.joint_loads and
+exodrake.walk_pin_forces, issue #9 item 1, issue #12 item 3): the per-step Newton-Euler forces against the dense solve and
 Drake's reaction port; Drake's port balances every body's momentum change; the
 pitch map, the loop gaps, the rows' kinematics and the robust figures."""
 
@@ -12,12 +12,12 @@ import pytest
 from exodrake.anthropometry import PatientConfig
 from exodrake.dynamics import JOINT_NAMES
 from exodrake.geometry import REFERENCE_GEOMETRY_FILE, load_geometry
-from exodrake.joint_loads import (MOMENTUM_BALANCE_TOLERANCE, ROUTE_AGREEMENT_TOLERANCE,
-                                  JointLoadRecorder, LoopGaps, body_accelerations_W,
-                                  build_joint_load_model, build_newton_euler_model,
-                                  joint_forces, momentum_balance, moving_average,
-                                  newton_euler_joint_forces, pitch_rad, robust_figures,
-                                  rotate_y, times_G_T)
+from exodrake.joint_loads import (MOMENTUM_BALANCE_TOLERANCE, body_accelerations_W,
+                                  build_joint_load_model, joint_forces, momentum_balance,
+                                  moving_average, pitch_rad, robust_figures, rotate_y,
+                                  times_G_T)
+from exodrake.walk_pin_forces import (ROUTE_AGREEMENT_TOLERANCE, JointLoadRecorder, LoopGaps,
+                                      build_newton_euler_model, newton_euler_joint_forces)
 from exodrake.loop_kinematics import loop_cut_points, loop_gap_queries, loop_gaps_W
 from exodrake.pipelines.walk import make_config
 from exodrake.simulation import build_walker, set_initial_state, simulate_walk

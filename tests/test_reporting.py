@@ -79,16 +79,22 @@ def test_walk_checks_use_the_one_tolerance_table():
                "quasi_static_weight_balance": {"relative_error": -0.03},
                "revolution_mean_vertical_contact_force_N": 1010.0, "weight_carried_N": 1000.0,
                "momentum_balance": {"max_residual_relative": 0.02},
+               "pin_force_routes": {"max_difference_relative": 2e-3, "rows_compared": 9,
+                                    "shaft_torque_max_difference_relative": 1e-3},
                "energy_budget": {"residual_relative": -0.001}}
     # issue #4 item 7: loop gap <= 1e-5 m; contact force vs weight within 2 %.
     assert WALK_TOLERANCES["max_loop_gap_m"] == 1e-5
     assert WALK_TOLERANCES["weight_balance_relative"] == 0.02
-    gap, quasi, mean, momentum, energy = walk_checks(summary)
+    gap, quasi, mean, momentum, routes, shaft, energy = walk_checks(summary)
     assert gap.passed and gap.limit == WALK_TOLERANCES["max_loop_gap_m"]
     assert quasi.value == pytest.approx(0.03) and not quasi.passed  # |-3 %| > 2 %
     assert mean.value == pytest.approx(0.01) and mean.passed
     assert momentum.limit == WALK_TOLERANCES["momentum_balance_relative"]
     assert not momentum.passed
+    # The per-step Newton-Euler forces against Drake's port: 1e-3 of the peak.
+    assert routes.limit == WALK_TOLERANCES["pin_force_routes_relative"] == 1e-3
+    assert not routes.passed and "9 rows" in routes.note
+    assert shaft.limit == WALK_TOLERANCES["shaft_torque_routes_relative"] and shaft.passed
     assert energy.value == pytest.approx(0.001) and energy.passed
 
 

@@ -101,7 +101,8 @@ def walk_checks(walk_summary: dict) -> list[Check]:
     routes = walk_summary.get("pin_force_routes", {})
     out.append(bound_check(
         "walking: every step's Newton-Euler pin forces vs Drake's reaction port / joint peak",
-        routes.get("max_difference_relative"), routes.get("tolerance_relative", 1e-3), "-",
+        routes.get("max_difference_relative"),
+        routes.get("tolerance_relative", tol["pin_force_routes_relative"]), "-",
         "walk: pin_force_routes.max_difference_relative",
         note=f"at {routes.get('rows_compared', 0)} rows; worst {routes.get('worst_joint', '?')}"
              f" at t = {routes.get('worst_time_s', float('nan')):.3f} s; SAP's residual, which "
@@ -109,7 +110,8 @@ def walk_checks(walk_summary: dict) -> list[Check]:
     out.append(bound_check(
         "walking: Newton-Euler shaft torque vs the net actuation / largest actuation",
         routes.get("shaft_torque_max_difference_relative"),
-        routes.get("shaft_torque_tolerance_relative", 1e-2), "-",
+        routes.get("shaft_torque_tolerance_relative", tol["shaft_torque_routes_relative"]),
+        "-",
         "walk: pin_force_routes.shaft_torque_max_difference_relative"))
     res = walk_summary.get("energy_budget", {}).get("residual_relative")
     out.append(bound_check("walking: energy budget residual / energy that flowed",
