@@ -91,7 +91,7 @@ def walk_checks(walk_summary: dict) -> list[Check]:
                            note="" if rel is not None else "needs at least 2 revolutions"))
     balance = walk_summary.get("momentum_balance", {})
     out.append(bound_check(
-        "walking: momentum balance of every body's recorded forces / peak pin force",
+        "walking: momentum balance of every body under Drake's port forces / peak pin force",
         balance.get("max_residual_relative"),
         balance.get("tolerance_relative", tol["momentum_balance_relative"]), "-",
         "walk: momentum_balance.max_residual_relative",
