@@ -408,8 +408,15 @@ HIP_BRANCHES = ((1, 1), (1, -1), (-1, 1), (-1, -1))  # (ECB, DGF) tried in stage
 KNEE_BRANCHES = ((1, 1), (1, -1), (-1, 1), (-1, -1))  # (FIH, JKL) tried in stage (b)
 SEED = 1
 DE_ITER_A, DE_ITER_B, LS_NFEV = 1500, 600, 2000
-POLISH_WINDOW_DEG = 196.0  # the window of v4's stroke residuals asked in the polish
-POLISH_NFEV = 300
+#: Stage (c), a continuation of bounded least squares on v4's stroke residuals,
+#: each step from the last result in a box about it: (window [deg], stroke
+#: asked over it [m], weight of the clearance term, evaluations).  The clearance
+#: term asks the foot to be 2 mm above the window's level outside the window, so
+#: that exodrake's measured stance (1.5 mm band) is the window and not the
+#: window plus a slow touch-down; the last steps lengthen window and stroke.
+POLISH_STEPS = ((196.0, 0.150, 0.0, 300), (196.0, 0.150, 10.0, 1000),
+                (215.0, 0.150, 10.0, 1000), (215.0, 0.165, 10.0, 1000))
+CLEARANCE_M, CLEARANCE_TOL_M = 0.0020, 0.0005
 POLISH_BOX_M, POLISH_BOX_RAD = 0.05, 0.3  # polish box about the staged design
 
 
@@ -450,23 +457,51 @@ def stage_b(y, target, hip_branches, knee_branches=KNEE_BRANCHES, maxiter=DE_ITE
     return sorted(out, key=lambda r: r[0])
 
 
-def polish(g, window_deg=POLISH_WINDOW_DEG, nfev=POLISH_NFEV):
-    """Stage (c): the whole geometry (v3's 21 numbers and v4's phase) by bounded
-    least squares on v4's stroke residuals (the issue's figures, sample by
-    sample), in a box about the staged design; returns (geometry, vector, lo, hi)."""
+def polish_residuals(x, window_deg, stroke_m, w_clear):
+    """v4's stroke residuals of design x (v3's 21 numbers, v4's phase) plus, with
+    weight ``w_clear``, the clearance term of :data:`POLISH_STEPS`."""
+    import synthesize_geometry_v3 as v3
+    import synthesize_geometry_v4 as v4
+
+    r = v4.stroke_residuals(x, window_deg, MU_MIN_DEG, False, 10.0, stroke_m)
+    n = v4.N_SAMPLES
+    if w_clear == 0.0:
+        return r
+    try:
+        kin = solve_leg(v3.geometry_from_vector(x[:21]), v4.PHI)
+    except AssemblyError:
+        return np.concatenate([r, np.full(n, 10.0)])
+    w = v4.window_weight(float(x[21]), math.radians(window_deg))
+    z = kin.p_AoP_W["M"][:, 1]
+    zbar = float(np.sum(w * z) / np.sum(w))
+    clear = (1 - w) * np.maximum(0.0, zbar + CLEARANCE_M - z) / CLEARANCE_TOL_M
+    return np.concatenate([r, w_clear * clear / math.sqrt(n)])
+
+
+def polish(g, steps=POLISH_STEPS, log=print):
+    """Stage (c): the whole geometry (v3's 21 numbers and v4's phase, thigh and
+    shank held at 0.425 / 0.435 m), the continuation of :data:`POLISH_STEPS`;
+    returns [(step, geometry, vector, lo, hi)]."""
     from scipy.optimize import least_squares
     import synthesize_geometry_v3 as v3
     import synthesize_geometry_v4 as v4
 
-    v = v3.vector_from_geometry(g)
-    lo, hi = v - POLISH_BOX_M, v + POLISH_BOX_M
-    lo[19:], hi[19:] = v[19:] - POLISH_BOX_RAD, v[19:] + POLISH_BOX_RAD
-    lo[4], hi[4] = 0.015, 0.060
-    v0 = np.append(v, v4.start_phase(g, window_deg))
-    lo, hi = np.append(lo, -4 * np.pi), np.append(hi, 4 * np.pi)
-    sol = least_squares(v4.stroke_residuals, v0, bounds=(lo, hi), x_scale="jac",
-                        max_nfev=nfev, args=(window_deg, MU_MIN_DEG, False, 10.0, 0.150))
-    return v3.geometry_from_vector(sol.x[:21]), sol.x, lo, hi
+    out = []
+    for step in steps:
+        window_deg, stroke_m, w_clear, nfev = step
+        v = v3.vector_from_geometry(g)
+        lo, hi = v - POLISH_BOX_M, v + POLISH_BOX_M
+        lo[19:], hi[19:] = v[19:] - POLISH_BOX_RAD, v[19:] + POLISH_BOX_RAD
+        lo[4], hi[4] = 0.015, 0.060
+        v0 = np.append(v, v4.start_phase(g, window_deg))
+        lo, hi = np.append(lo, -4 * np.pi), np.append(hi, 4 * np.pi)
+        sol = least_squares(polish_residuals, v0, bounds=(lo, hi), x_scale="jac",
+                            max_nfev=nfev, args=(window_deg, stroke_m, w_clear))
+        g = v3.geometry_from_vector(sol.x[:21])
+        out.append((step, g, sol.x, lo, hi))
+        log(f"  polish window {window_deg:g} deg, stroke {stroke_m * 1e3:g} mm, clearance "
+            f"weight {w_clear:g}: cost {2 * sol.cost:.5g}", flush=True)
+    return out
 
 
 def figures(g: LegGeometry) -> dict:
@@ -494,10 +529,11 @@ def _round(d):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
-                    help="one branch pair per stage, 5 DE generations (tests)")
+                    help="one branch pair per stage, 5 DE generations, two polish steps (tests)")
     ap.add_argument("--out", type=Path, default=REPO_ROOT / "analyses" / "geometries"
                     / "v5_2026-12.yaml")
     args = ap.parse_args(argv)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     front_path = args.out.with_name(args.out.stem + "_front.json")
     hip_br, knee_br, it_a, it_b = HIP_BRANCHES, KNEE_BRANCHES, DE_ITER_A, DE_ITER_B
     samples = 720
@@ -520,14 +556,20 @@ def main(argv=None) -> int:
     staged = validate_geometry(geometry_from_stages(y, w, target, br_a, br_b))
     f_staged = figures(staged)
     print("staged design: " + json.dumps(_round(f_staged)), flush=True)
-    g, v, lo, hi = polish(staged)
-    g = validate_geometry(g)
-    f = figures(g)
-    tol = 1e-6 * (hi - lo)
     import synthesize_geometry_v3 as v3
     names = v3.VARIABLE_NAMES + ["phi0"]
-    at_bounds = [names[i] for i in range(v.size) if v[i] - lo[i] <= tol[i] or hi[i] - v[i] <= tol[i]]
-    print("polished design: " + json.dumps(_round(f)), flush=True)
+    polished = []
+    for step, g, v, lo, hi in polish(staged, POLISH_STEPS[:2] if args.quick else POLISH_STEPS):
+        g = validate_geometry(g)
+        f = figures(g)
+        tol = 1e-6 * (hi - lo)
+        at_bounds = [names[i] for i in range(v.size)
+                     if v[i] - lo[i] <= tol[i] or hi[i] - v[i] <= tol[i]]
+        polished.append({"window_deg": step[0], "stroke_asked_m": step[1],
+                         "clearance_weight": step[2], "max_nfev": step[3], **_round(f),
+                         "at_bounds": at_bounds})
+        print("  polished: " + json.dumps(polished[-1]), flush=True)
+    # g, f, at_bounds: the last step's, the design written
     print(f"design variables at a bound of the polish box: {at_bounds or 'none'}")
     front_path.write_text(json.dumps({
         "made_by": "analyses/synthesize_geometry_v5.py" + (" --quick" if args.quick else ""),
@@ -535,7 +577,7 @@ def main(argv=None) -> int:
         "target": {"xc_m": TARGET_XC_M, "depth_m": TARGET_DEPTH_M, **_round(ideal)},
         "stage_a": [{"cost": c, "branches_ECB_DGF": list(b)} for c, b, _ in res_a],
         "stage_b": [{"cost": c, "branches_FIH_JKL": list(b)} for c, b, _ in res_b],
-        "staged": _round(f_staged), "polished": _round(f), "at_bounds": at_bounds,
+        "staged": _round(f_staged), "polish_steps": polished,
     }, indent=1) + "\n")
     header = (
         "Leg geometry v5 of exodrake (issue #8), synthesized by\n"

@@ -2,48 +2,48 @@
 # analyses/synthesize_geometry_v5.py (seed 1): leg-only feasibility, function generation
 # stage by stage (hip branches (-1, 1), knee branches (-1, -1)), then a polish.
 # World frame W: origin at crank pivot A, x forward, z up; lengths in metres.
-# At 720 crank samples: stance 214.0 deg, stance length 151.4 mm,
-# stance speed variation 1.395, sole pitch range 1.56 deg, step height 50.00 mm,
-# min transmission angle 36.0 deg (ECB), hip range 22.2 deg, knee range 22.0 deg (min 25.4, max in stance 46.0),
+# At 720 crank samples: stance 194.0 deg, stance length 149.5 mm,
+# stance speed variation 0.245, sole pitch range 1.24 deg, step height 50.00 mm,
+# min transmission angle 36.0 deg (ECB), hip range 22.7 deg, knee range 22.7 deg (min 32.5, max in stance 52.7),
 # thigh 0.4250 m, shank 0.4350 m,
-# stance load case: largest pin force 1509 N (left_C), crank torque 4.67 N m.
+# stance load case: largest pin force 2400 N (left_C), crank torque 5.04 N m.
 # Design variables at a bound of the polish box: none.
 pivots:
   A:
     x_m: 0.0
     z_m: 0.0
   E:
-    x_m: -0.09029800721558241
-    z_m: 0.030867982975262057
+    x_m: -0.07810724237466138
+    z_m: 0.03242980234638835
   F:
-    x_m: 0.33129859424291014
-    z_m: 0.27241175931228967
+    x_m: 0.33749704050485596
+    z_m: 0.2753490672238821
 lengths:
-  AB_m: 0.036603285015445165
-  BC_m: 0.0918319901801501
-  CE_m: 0.09770752686745732
-  DG_m: 0.2681280079365226
-  FG_m: 0.29908158086696623
-  FI_m: 0.1464435930235418
-  HI_m: 0.11001839645238883
-  JK_m: 0.46979178280263445
-  LK_m: 0.16890844735368202
+  AB_m: 0.03500680600861448
+  BC_m: 0.08288178028661736
+  CE_m: 0.07628608056505864
+  DG_m: 0.2656028150449775
+  FG_m: 0.3028864318397158
+  FI_m: 0.14286063778038255
+  HI_m: 0.0868145952008511
+  JK_m: 0.4613687951313432
+  LK_m: 0.17867218817622513
 points:
   D_on_BC:
-    u_m: 0.2050902475224736
-    v_m: 0.06305403847124146
+    u_m: 0.20477023548402876
+    v_m: 0.0423280916700908
   H_on_DG:
-    u_m: 0.3906501787540282
-    v_m: 0.1761316016072238
+    u_m: 0.3855038222388429
+    v_m: 0.17752246231623875
   L_on_FG:
-    u_m: 0.3261243882923144
-    v_m: 0.2725213447804846
+    u_m: 0.3188778825636736
+    v_m: 0.28096600508194575
   J_on_FI:
-    u_m: -0.08433139168041634
-    v_m: 0.04029680096098025
+    u_m: -0.06837293756672083
+    v_m: 0.052566399605264824
   M_on_LK:
-    u_m: 0.15932844250876035
-    v_m: 0.4047708579032495
+    u_m: 0.2121341834661049
+    v_m: 0.37976846657558205
 branches:
   ECB: -1
   DGF: 1
