@@ -8,7 +8,68 @@ Needs scipy (``pip install -e .[synth]``).  Deterministic: fixed seeds
 (``differential_evolution(seed=..., workers=1)``), fixed sample counts and
 iteration limits, single-threaded BLAS, one process.
 
-OUTCOME: see the section "Outcome" below (filled from the measured run).
+Method (a different route from v2-v4's local least squares from v1/v3)
+--------------------------------------------------------------------
+1. Leg-only feasibility, no linkage (:func:`feasibility_grid`).
+   - The leg is a 2R chain about the frame-fixed hip F: thigh 0.425 m, shank 0.435 m, sole = shank.
+   - The ideal foot path (:func:`ideal_path`) is a level line of 137 mm at one speed over 176 deg
+     of crank, then a C1 swing 50 mm high.
+   - exodrake's ``stance_figures`` measures that path at 196.5 deg, 152.0 mm and speed
+     variation 0.113.
+   - Inverse kinematics (:func:`leg_ik`) gives the hip, knee and sole pitch. The grid covers the
+     line's depth below F (0.70-0.86 m) and its fore-aft centre (-0.35..+0.20 m).
+2. Function generation, stage by stage, with a global search: differential evolution (seed 1,
+   one worker), then least squares, over every branch pair.
+   (a) The hip sub-chain (A-B-C-E, D on BC, dyad D-G-F) against the target hip
+       (:func:`stage_a_residuals`). It must also make the compensating knee a smooth function of
+       psi = phi4 - phi5, the only input the knee sub-chain sees.
+   (b) The knee sub-chain (H on D-G, dyads F-I-H and J-K-L) for the foot's height on the line and
+       its swing path (:func:`stage_b_residuals`).
+   (c) A polish of the whole geometry on v4's stroke residuals, the issue's figures sample by
+       sample (:data:`POLISH_STEPS`). A clearance term makes the measured stance equal to the
+       window.
+
+Outcome (2026-12-18): NOT ADOPTED (the lead decides); the reference stays v1
+--------------------------------------------------------------------------
+Step 1: for the leg alone the frame-fixed targets are consistent, but only in a crouched stance
+behind the hip.
+- The least pitch over the measured stance (hip 10-28, knee 20-55, knee >= -2 deg held):
+  - stance knee <= 15 deg: 6.20 deg;
+  - <= 20 deg: 3.87;
+  - <= 25 deg: 2.79;
+  - <= 30 deg: 2.19 (line 147.5 mm behind F, 828 mm below; hip range 26.2, knee range 36.3;
+    this is the target used);
+  - <= 40 deg: 1.51.
+- The walk's distance target is not consistent with the stance targets. Two legs without slip
+  carry the frame 10 x length x 180 / stance angle per 5 steps at one speed: at most 1449 mm at
+  190 deg and 153 mm, below the 1455 mm edge of 1500 +- 3 %.
+
+Step 2 alone falls far short.
+- Stage (a), branches ECB -1 / DGF +1, leaves up to 2.5 deg of hip error on the line and about
+  55 % of hip-rate error.
+- Stage (b) gives 23 deg of knee range where 36 are needed.
+- The staged design: stance 69 deg, 56 mm, step height 24 mm.
+
+The polish from it (a flexed-knee basin, not v1's) reaches ``v5_2026-12.yaml``, at 720 samples:
+- stance 194.0 deg, length 149.5 mm, pitch 1.24 deg, step height 50.00 mm;
+- transmission 36.0 deg, hip range 22.7, knee range 22.7 (stance knee 33-53 deg);
+- nothing at a bound;
+- **speed variation 0.245: the one frame-fixed target missed, by 0.045.** The front of the
+  continuation (``v5_2026-12_front.json``) trades the stance against it: 214 deg at 1.395,
+  177.5 deg at 0.185.
+
+Walking (5 steps, ``exodrake walk --geometry analyses/geometries/v5_2026-12.yaml``):
+
+- 75 kg:
+  - met: slip 2.4 / 2.4 mm, frame height range 2.71 mm, step height 49.4 mm, loop gap 2.56e-6 m;
+  - missed: distance 1389 mm (the formula above gives 1387 mm), hip 4.26 x and knee 2.45 x the
+    625 N carried, crank torque 13.1 N m.
+- 50 kg: 1389 mm, slip 2.1 mm, hip 4.44 x, torque 10.5 N m.
+- 125 kg: 1389 mm, slip 3.4 mm, hip 3.94 x, torque 17.5 N m, loop gap 3.77e-6 m.
+
+So the feet no longer fight: slip is 2-3 mm against v1's 25 mm. But the crouched stance loads the
+linkage: stance load case pin C 2.4 kN, walking 3.2 kN. The loads, which this synthesis did not
+include, and the distance formula are what bind. ``docs/geometry-v5/index.md`` has the tables.
 """
 
 from __future__ import annotations
