@@ -49,7 +49,7 @@ from exodrake.walk_pin_forces import (JointLoadRecorder, JointLoads, LoopGaps,
                                       build_newton_euler_model)
 from exodrake.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, SOLE_WIDTH_M,
                                       link_local_points, sole_pose)
-from exodrake.loop_kinematics import loop_cut_points, loop_gap_queries, loop_gaps_W
+from exodrake.loop_kinematics import loop_cut_points
 
 
 class Probe:
@@ -73,8 +73,6 @@ class Probe:
         self.actuator_index = int(
             plant.GetJointActuatorByName("shaft_A", machine.model_instance).input_start())
         self.cuts = loop_cut_points(machine, walker.geometry)
-        self._gap_queries = loop_gap_queries(self.cuts)
-        self.widest_gap_cut = ""  # the closure of the last loop_gap_m's largest gap
         R = y_rotation(self.sole_pitch)
         hx, hy, hz = SOLE_LENGTH_M / 2, SOLE_WIDTH_M / 2, SOLE_THICKNESS_M / 2
         self.sole_corners_L9 = np.array([self.p_L9So + R @ np.array([sx * hx, sy * hy, -hz])
@@ -89,34 +87,21 @@ class Probe:
         return float(np.min((X.rotation().matrix() @ self.sole_corners_L9.T)[2]
                             + X.translation()[2]))
 
-    def shank_motion(self, ctx, leg, accelerations=None) -> tuple:
-        """(X_WL9, V_WL9, A_WL9) of the leg's shank L9 in W; A (of the last step,
-        the discrete plant's sampled accelerations, from ``accelerations``, that
-        port's list) only if it is given, else None."""
+    def shank_motion(self, ctx, leg) -> tuple:
+        """(X_WL9, V_WL9): the pose and spatial velocity of the leg's shank L9 in W."""
         body = self.shank[leg]
-        A = accelerations[body.index()] if accelerations is not None else None
-        return (self.pose(ctx, body), self.plant.EvalBodySpatialVelocityInWorld(ctx, body), A)
+        return self.pose(ctx, body), self.plant.EvalBodySpatialVelocityInWorld(ctx, body)
 
     @staticmethod
     def point_motion_W(motion, p_L9P) -> tuple:
-        """Position [m], velocity [m/s] and (if the motion has it) acceleration
-        [m/s^2] in W of the shank point P (p_L9P in the shank frame [m])."""
-        X, V, A = motion
+        """Position [m] and velocity [m/s] in W of the shank point P (p_L9P in the
+        shank frame [m]), from :meth:`shank_motion`."""
+        X, V = motion
         p_L9P_W = X.rotation().matrix() @ p_L9P
-        a = A.Shift(p_L9P_W, V.rotational()).translational() if A is not None else None
-        return p_L9P_W + X.translation(), V.Shift(p_L9P_W).translational(), a
+        return p_L9P_W + X.translation(), V.Shift(p_L9P_W).translational()
 
     def point_velocity_W(self, ctx, leg, p_L9P) -> np.ndarray:
         return self.point_motion_W(self.shank_motion(ctx, leg), p_L9P)[1]
-
-    def loop_gap_m(self, ctx) -> float:
-        """Largest distance between the two points of any loop closure [m]; the
-        closure it is at is kept as :attr:`widest_gap_cut` (e.g. "left_C")."""
-        gaps = np.linalg.norm(loop_gaps_W(self.plant, ctx, self.cuts, self._gap_queries),
-                              axis=1)
-        widest = int(np.argmax(gaps))
-        self.widest_gap_cut = self.cuts[widest][0]
-        return float(gaps[widest])
 
     def contact(self, ctx) -> tuple[dict, np.ndarray]:
         """Per leg: force on the sole from the floor (ground, and any hazard's boxes)
@@ -324,10 +309,16 @@ class RowKinematics:
 
         return tree_kinematics(self.model, q, v, np.zeros_like(v), self.ne.frame_q_index)
 
-    def points(self, q: np.ndarray, v: np.ndarray) -> dict:
+    def tree(self, x: np.ndarray) -> dict:
+        """The tree's kinematics (:func:`exodrake.joint_loads.tree_kinematics`,
+        with origins and velocities) at the states x = [q; v] (n, nx)."""
+        return self._tree(x[:, :self.nq], x[:, self.nq:])
+
+    def points(self, q: np.ndarray, v: np.ndarray, k: dict | None = None) -> dict:
         """(leg, "M" | "sole") -> (p_WP (n, 3) [m], v_WP (n, 3) [m/s], p_L9P in W
-        (n, 3) [m], w_WL9 (n, 3) [rad/s]) at states (q, v) (n, nq / nv)."""
-        k = self._tree(q, v)
+        (n, 3) [m], w_WL9 (n, 3) [rad/s]) at states (q, v) (n, nq / nv); ``k``
+        their :meth:`tree`, if already computed."""
+        k = self._tree(q, v) if k is None else k
         out = {}
         for leg, b in self.shank.items():
             c, s_, w = k["cos"][b], k["sin"][b], k["w"][b]
@@ -344,18 +335,19 @@ class RowKinematics:
                 out[(leg, name)] = (pos, vel, r, omega)
         return out
 
-    def slip_speeds_m_s(self, x: np.ndarray, leg: str, p_W: np.ndarray) -> np.ndarray:
-        """Horizontal speed [m/s] of the shank points at ``p_W`` (m, 3) [m] in W
-        at the states x = [q; v] (m, nx): |(v_x, v_y)| of
+    def slip_speeds_m_s(self, k: dict, leg: str, p_W: np.ndarray) -> np.ndarray:
+        """Horizontal speed [m/s] of the shank points at ``p_W`` (m, 3) [m] in W,
+        at the m states of :meth:`tree` ``k``: |(v_x, v_y)| of
         v_WL9o + w x (p - p_WL9o) (v_y = 0: the machine moves in the x-z plane)."""
-        k = self._tree(x[:, :self.nq], x[:, self.nq:])
         b = self.shank[leg]
         return np.abs(k["vx"][b] + k["w"][b] * (p_W[:, 2] - k["oz"][b]))
 
-    def energies_J(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def energies_J(self, q: np.ndarray, v: np.ndarray, k: dict | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
         """(kinetic, gravitational potential with z = 0 at the ground) [J] at
-        states (q, v): sum of 1/2 m |v_Bcm|^2 + 1/2 I_y w^2 and m g z_Bcm."""
-        k = self._tree(q, v)
+        states (q, v): sum of 1/2 m |v_Bcm|^2 + 1/2 I_y w^2 and m g z_Bcm; ``k``
+        their :meth:`tree`, if already computed."""
+        k = self._tree(q, v) if k is None else k
         com = self.model.p_BoBcm_B_m
         rcx = k["cos"] * com[:, 0:1] + k["sin"] * com[:, 2:3]
         rcz = -k["sin"] * com[:, 0:1] + k["cos"] * com[:, 2:3]
@@ -501,7 +493,8 @@ class WalkRecorder:
             at = [i for i, c in enumerate(mine) if c is not None]
             if at:
                 speed[at] = self.kinematics.slip_speeds_m_s(
-                    X[at], leg, np.array([mine[i] for i in at], dtype=float))
+                    self.kinematics.tree(X[at]), leg, np.array([mine[i] for i in at],
+                                                               dtype=float))
             out[leg] = speed
         self._spent("row", t0)
         return out
@@ -523,13 +516,6 @@ class WalkRecorder:
     @property
     def rows(self) -> int:
         return len(self._rows["t"])
-
-    def _row_start_states(self, q: np.ndarray, v: np.ndarray) -> tuple:
-        """(q0, v0) at the start of each row's step (the momentum check, like
-        Drake's discrete ports, evaluates there): the previous step's state."""
-        q0, v0 = self.loads.row_start_states()
-        n = q.shape[0]
-        return q0[:n], v0[:n]
 
     def result(self, wall_time_s: float, steps_taken: int, upper_body_mass_kg: float
                ) -> WalkResult:
@@ -554,7 +540,9 @@ class WalkRecorder:
         contact = {k: arr(v_)[:n].reshape(n, 3) for k, v_ in self._contact["F"].items()}
         peak_force = max((p["F_N"] for p in recorded.peak.values()), default=0.0)
         A_rows = recorded.row_A_W[:n]
-        q0, v0 = self._row_start_states(q, v)
+        # The state at the start of each row's step: the momentum check, like
+        # Drake's discrete ports, evaluates there.
+        q0, v0 = (a[:n] for a in self.loads.row_start_states())
         at = recorded.port_rows[recorded.port_rows < n]
         inputs = {"rows": at, "A": A_rows[at], "q": q0[at], "v": v0[at],
                   "F_W": recorded.port_row_F_W[:at.size]}
@@ -563,8 +551,9 @@ class WalkRecorder:
                                    inputs["A"], inputs["q"], inputs["v"], peak_force)
         # The rows' kinematics from their states; the points' accelerations from
         # the shank's (JL3): a_WP = a_WL9o + alpha x p + w x (w x p), p = R_WL9 p_L9P.
-        points = self.kinematics.points(q, v)
-        ke, pe = self.kinematics.energies_J(q, v)
+        tree = self.kinematics.tree(X)
+        points = self.kinematics.points(q, v, tree)
+        ke, pe = self.kinematics.energies_J(q, v, tree)
         col = self.kinematics.shank
         accel = {}
         for (leg, p), (_, _, r, w) in points.items():

@@ -13,7 +13,7 @@ from exodrake.anthropometry import PatientConfig
 from exodrake.dynamics import JOINT_NAMES
 from exodrake.geometry import REFERENCE_GEOMETRY_FILE, load_geometry
 from exodrake.joint_loads import (MOMENTUM_BALANCE_TOLERANCE, body_accelerations_W,
-                                  build_joint_load_model, joint_forces, momentum_balance,
+                                  build_joint_load_model, momentum_balance,
                                   moving_average, pitch_rad, robust_figures, rotate_y,
                                   times_G_T)
 from exodrake.walk_pin_forces import (ROUTE_AGREEMENT_TOLERANCE, JointLoadRecorder, LoopGaps,
@@ -332,12 +332,12 @@ def test_row_kinematics_match_drakes_queries(leg):
         assert pe[i] == pytest.approx(gravity_potential_energy_J(plant, ctx), rel=1e-12)
         for (leg_, name), (p, v, _, _) in points.items():
             motion = probe.shank_motion(ctx, leg_)
-            p_W, v_W, _ = probe.point_motion_W(motion, probe.p_L9M if name == "M"
-                                               else probe.p_L9So)
+            p_W, v_W = probe.point_motion_W(motion, probe.p_L9M if name == "M"
+                                            else probe.p_L9So)
             assert np.max(np.abs(p[i] - p_W)) <= 1e-12
             assert np.max(np.abs(v[i] - v_W)) <= 1e-12 * max(1.0, np.max(np.abs(v_W)))
         # The slip speed at the sole's centre: |v_x| there (the plane's v_y = 0).
         p_sole = points[("left", "sole")][0][i]
-        slip = kin.slip_speeds_m_s(x[None, :], "left", p_sole[None, :])[0]
+        slip = kin.slip_speeds_m_s(kin.tree(x[None, :]), "left", p_sole[None, :])[0]
         v = probe.point_velocity_W(ctx, "left", probe.p_L9So)
         assert slip == pytest.approx(np.hypot(v[0], v[1]), rel=1e-12)
