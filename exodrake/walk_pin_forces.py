@@ -432,10 +432,10 @@ class JointLoadRecorder:
     contact forces and the shaft's actuation (Drake's ``VectorLogSink``s, no
     Python per step), by Newton-Euler (:func:`newton_euler_joint_forces`).
 
-    At the rows of the result Drake's reaction port is read as well
-    (:meth:`row_port`): the rows' forces are the port's (the tree joints') with
-    the cut forces from (JL2), and the two routes are compared there
-    (:class:`RouteAgreement`)."""
+    The rows of the result get these forces too.  Where Drake's reaction port
+    was read at a row (:meth:`row_port`), its route (the tree joints from the
+    port, the cut forces from JL2) is kept beside them for the momentum check,
+    and the two routes are compared there (:class:`RouteAgreement`)."""
 
     def __init__(self, model: JointLoadModel, ne: NewtonEulerModel, time_step_s: float,
                  revolution_period_s: float, initial_q: np.ndarray, initial_v: np.ndarray,
@@ -454,9 +454,8 @@ class JointLoadRecorder:
         self.u = np.zeros(self.size)
         self.t = np.zeros(self.size)
         self.total = 0  # steps pushed so far
-        self.rows = []  # (global step index, port tree forces (n_tree, 3) in Jc)
+        self.rows = []  # (global step index, port tree forces (n_tree, 3) in Jc, or None)
         self._times, self._mags, self._rows_W, self._rows_L, self._rows_A = [], [], [], [], []
-        self._diff = (0.0, "", 0.0)  # worst NE-port difference [N], joint, time
         self._rows_x0 = []  # (rows, nq + nv): the state at the start of each row's step
         self._row_index = []  # global step index of every row flushed
         self._port_rows = []  # the rows (indices into the rows) where the port was read

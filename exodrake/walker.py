@@ -87,7 +87,8 @@ class Walker:
     weight_carried_N: float  # total weight minus harness force [N]
     total_mass_kg: float  # everything that moves [kg]
     obstacle_geometry_id: object = None  # GeometryId of a hazard's obstacle box, if any
-    #: Per-step VectorLogSinks of the work integrals' ports (walk_recorder.add_walk_logs).
+    #: Per-step VectorLogSinks of the state, actuation and contact forces the
+    #: recorder reads (walk_recorder.add_walk_logs).
     logs: dict = None
 
 
