@@ -301,6 +301,12 @@ def start_crank_angle_rad(geometry: LegGeometry) -> float:
 ADVANCE_PER_HALF_REV_TARGET_M = 0.150
 #: The paper's ovoid ("pitch length is 150 mm") [m].
 PAPER_OVOID_LENGTH_M = 0.150
+#: Hip and knee ranges over a revolution [deg] (their Target rows say why).
+HIP_RANGE_TARGET_DEG = (10.0, 40.0)
+KNEE_RANGE_TARGET_DEG = (20.0, 70.0)
+KNEE_MIN_TARGET_DEG = -5.0  # least knee flexion: hyperextension allowed [deg]
+STANCE_TARGET_DEG = 185.0  # least stance of the ground point [deg]
+SPEED_VARIATION_TARGET = 0.2  # largest stance speed variation [-]
 
 
 @dataclasses.dataclass
@@ -386,16 +392,29 @@ def sole_edges(kin: LegKinematics, level_phi9_rad: float, sole_length_m: float,
 
 
 def frame_fixed_figures(kin: LegKinematics, crank_speed_rad_s: float, sole_length_m: float,
-                        sole_thickness_m: float, sole_level_phi9_rad: float) -> dict:
+                        sole_thickness_m: float, sole_level_phi9_rad: float,
+                        ankle: str = "rigid", ankle_stops_rad: tuple | None = None) -> dict:
     """The figures the design targets judge beyond :class:`GaitMetrics` (module
     docstring, "Design targets"), of a rigid sole of the given length and
-    thickness [m], level at shank angle ``sole_level_phi9_rad`` [rad]."""
-    stance = ground_stance(*sole_edges(kin, sole_level_phi9_rad, sole_length_m,
-                                       sole_thickness_m), crank_speed_rad_s,
-                           "sole lowest point")
+    thickness [m], level at shank angle ``sole_level_phi9_rad`` [rad]
+    (``ankle="rigid"``), or of a sole on an ankle at M (``"sprung"``): its stance
+    is M's, and the ankle's angle while the sole lies flat (:func:`ankle_stance`)
+    is judged against ``ankle_stops_rad`` (lower, upper) [rad] when given."""
+    if ankle == "sprung":
+        M, v_M = kin.p_AoP_W["M"], kin.v_WP["M"]
+        stance = ground_stance(M[:, 0], M[:, 1], v_M[:, 0], crank_speed_rad_s, "M")
+        ankle_figures = ankle_stance(kin, stance, sole_level_phi9_rad, ankle_stops_rad)
+    elif ankle == "rigid":
+        stance = ground_stance(*sole_edges(kin, sole_level_phi9_rad, sole_length_m,
+                                           sole_thickness_m), crank_speed_rad_s,
+                               "sole lowest point")
+        ankle_figures = {}
+    else:
+        raise ValueError(f"ankle = {ankle!r}: allowed are 'rigid' and 'sprung'")
     envelope = machine_envelope(kin)
     M = kin.p_AoP_W["M"]
     return {
+        **ankle_figures,
         "ground_stance_point": stance.point,
         "ground_stance_angle_deg": stance.stance_angle_deg,
         "ground_stance_length_m": stance.stance_length_m,
@@ -409,6 +428,22 @@ def frame_fixed_figures(kin: LegKinematics, crank_speed_rad_s: float, sole_lengt
         "paper_ovoid_length_m": PAPER_OVOID_LENGTH_M,
         "ovoid_length_note": ovoid_length_note(float(M[:, 0].max() - M[:, 0].min()), stance),
     }
+
+
+def ankle_stance(kin: LegKinematics, stance: GroundStance, sole_level_phi9_rad: float,
+                 stops_rad: tuple | None = None) -> dict:
+    """The ankle's angle q over M's stance with the sole flat on the floor [rad]:
+    q = 0 where the shank is at ``sole_level_phi9_rad`` (the rigid sole's level
+    pose), + dorsiflexion (the sole turned counter-clockwise from the shank), so
+    q = -(phi9 - sole_level_phi9_rad).  With ``stops_rad`` (lower, upper), its
+    least margin to them (negative: the sole cannot lie flat there)."""
+    idx = (stance.stance_start_index + np.arange(stance.stance_samples)) % kin.phi[9].size
+    q = -np.unwrap(kin.phi[9][idx] - sole_level_phi9_rad)
+    out = {"ankle_stance_min_rad": float(q.min()), "ankle_stance_max_rad": float(q.max())}
+    if stops_rad is not None:
+        lower, upper = stops_rad
+        out["ankle_stance_stop_margin_rad"] = float(min(q.min() - lower, upper - q.max()))
+    return out
 
 
 @dataclasses.dataclass
@@ -452,6 +487,9 @@ class Target:
     unit: str  # the printed unit
     text: str  # the target as printed
     why: str
+    #: Judged only where the figure is computed (a synthesis's own figure, or one
+    #: that exists for one ankle kind); elsewhere reported as not applicable.
+    when_given: bool = False
 
 
 #: The one table of frame-fixed targets; the kinematics summary and
@@ -462,15 +500,26 @@ FRAME_FIXED_TARGETS = (
            0.97 * ADVANCE_PER_HALF_REV_TARGET_M, 1.03 * ADVANCE_PER_HALF_REV_TARGET_M,
            1e3, "mm", "150 mm +- 3 %",
            "the paper's 300 mm per revolution: each of two feet carries the frame 150 mm"),
-    Target("ground_stance_angle_deg", "stance (ground point)", 185.0, None, 1.0, "deg",
+    Target("ground_stance_angle_deg", "stance (ground point)", STANCE_TARGET_DEG, None, 1.0, "deg",
            ">= 185 deg", "a foot on the floor at every crank angle, with overlap"),
     Target("ground_stance_speed_variation", "stance speed variation (ground point)",
-           None, 0.2, 1.0, "", "<= 0.2",
+           None, SPEED_VARIATION_TARGET, 1.0, "", "<= 0.2",
            "two feet on the floor together slide unless they move at one speed"),
     Target("step_height_m", "swing height (M)", 0.048, 0.052, 1e3, "mm", "50 +- 2 mm",
            "the paper's 50 mm pitch height"),
     Target("stance_knee_max_deg", "knee flexion in stance", None, 20.0, 1.0, "deg",
            "<= 20 deg", "normal gait's loading-response flexion is about 15-20 deg"),
+    Target("hip_range_deg", "hip range", HIP_RANGE_TARGET_DEG[0], HIP_RANGE_TARGET_DEG[1], 1.0,
+           "deg", f"{HIP_RANGE_TARGET_DEG[0]:g}-{HIP_RANGE_TARGET_DEG[1]:g} deg",
+           "at most normal gait's (about 40 deg, Winter 2009, Perry and Burnfield 2010); at "
+           "least what the stroke needs under the leg (2 atan(79 / 853 mm) = 10.6 deg)"),
+    Target("knee_range_deg", "knee range", KNEE_RANGE_TARGET_DEG[0], KNEE_RANGE_TARGET_DEG[1],
+           1.0, "deg", f"{KNEE_RANGE_TARGET_DEG[0]:g}-{KNEE_RANGE_TARGET_DEG[1]:g} deg",
+           "at most normal gait's swing flexion (60-70 deg); at least what a 50 mm lift of the "
+           "foot needs, a stepping gait and not a shuffle"),
+    Target("knee_min_deg", "least knee flexion", KNEE_MIN_TARGET_DEG, None, 1.0, "deg",
+           f">= {KNEE_MIN_TARGET_DEG:g} deg",
+           "a healthy knee hyperextends about 5 deg at most; a patient's may not at all"),
     Target("min_transmission_angle_deg", "smallest transmission angle", 35.0, None, 1.0,
            "deg", ">= 35 deg", "below it a dyad transmits force poorly and jams"),
     Target("envelope_behind_hip_m", "machine behind the hip", None, 0.300, 1e3, "mm",
@@ -479,20 +528,38 @@ FRAME_FIXED_TARGETS = (
            "<= 200 mm", "wearable beside the patient"),
     Target("envelope_above_hip_m", "machine above the hip", None, 0.250, 1e3, "mm",
            "<= 250 mm", "wearable beside the patient"),
+    Target("ankle_stance_stop_margin_rad", "ankle inside its stops in stance", 0.0, None,
+           180.0 / math.pi, "deg", ">= 0 deg to each stop",
+           "with the sole flat the shank's turn is the ankle's; past a stop the sole tips",
+           when_given=True),
+    Target("design_variables_at_bound", "design variables at a bound", None, 0.0, 1.0, "",
+           "none", "a variable at its bound means the bound, not the targets, made the design",
+           when_given=True),
     Target("ovoid_length_m", "ovoid length (M)", None, None, 1e3, "mm",
            "paper 150 mm (reported)", "see ovoid_length_note"),
 )
 
 
-def judge_targets(figures: dict) -> list[dict]:
-    """Every :data:`FRAME_FIXED_TARGETS` row against ``figures`` (name -> value):
-    {figure, label, value, target, met}; ``met`` is None for a reported row and
+def targets_for_advance(advance_m: float) -> tuple[Target, ...]:
+    """:data:`FRAME_FIXED_TARGETS` with the advance asked ``advance_m`` [m] +- 3 %
+    (a patient's stride, scaled with the leg: exodrake.synthesis.stride)."""
+    first = FRAME_FIXED_TARGETS[0]
+    row = dataclasses.replace(first, lo=0.97 * advance_m, hi=1.03 * advance_m,
+                              text=f"{advance_m * 1e3:.1f} mm +- 3 %",
+                              why=first.why + ", scaled with the patient's leg")
+    return (row,) + FRAME_FIXED_TARGETS[1:]
+
+
+def judge_targets(figures: dict, targets: tuple[Target, ...] | None = None) -> list[dict]:
+    """Every row of ``targets`` (default :data:`FRAME_FIXED_TARGETS`) against
+    ``figures`` (name -> value): {figure, label, value, target, met}; ``met`` is
+    None for a reported row (and a ``when_given`` row without its figure) and
     False for a value that is missing or not finite."""
     out = []
-    for t in FRAME_FIXED_TARGETS:
+    for t in FRAME_FIXED_TARGETS if targets is None else targets:
         value = figures.get(t.figure)
         finite = isinstance(value, (int, float)) and math.isfinite(value)
-        if t.lo is None and t.hi is None:
+        if (t.lo is None and t.hi is None) or (t.when_given and value is None):
             met = None
         else:
             met = bool(finite and (t.lo is None or value >= t.lo)

@@ -1,0 +1,176 @@
+"""The whole leg polished on the figures the targets judge, sample by sample,
+with the closed-form kinematics (:func:`exodrake.machine.kinematics.solve_leg`).
+
+The design vector is the mechanism at crank angle 0 (:data:`VARIABLE_NAMES`):
+the crank radius, the pivots E and F, the joint points C, D, G, H, I, J, K in W,
+the thigh's and shank's angles from the downward vertical (their lengths are
+the patient's, so L and M follow), and the crank angle at which the ankle's
+level stroke begins.  Every residual is 1 at its tolerance (0 inside a
+one-sided one): M level and at one backward speed over the stroke, lifting
+like the ideal path's swing, the swing height, the stance knee, the hip and knee
+ranges, every transmission angle, the envelope about the hip; and, with a
+weight, the stance load case's largest pin force and crank torque
+(:func:`load_residuals`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from exodrake.machine.geometry import LegGeometry, geometry_from_configuration
+from exodrake.machine.kinematics import AssemblyError, POINT_NAMES, crank_samples, solve_leg
+from exodrake.synthesis.chains import down
+from exodrake.synthesis.function_generation import ENVELOPE_M, MU_FLOOR_DEG
+from exodrake.synthesis.stride import LINE_DEG, Stride, ideal_path
+
+VARIABLE_NAMES = ("AB", "E_x", "E_z", "F_x", "F_z", "C_x", "C_z", "D_x", "D_z", "G_x", "G_z",
+                  "H_x", "H_z", "I_x", "I_z", "J_x", "J_z", "K_x", "K_z", "thigh_angle",
+                  "shank_angle", "phase")
+SAMPLES = 120
+#: Normal-gait ranges over a cycle (Winter 2009; Perry and Burnfield 2010: hip about
+#: 40 deg in all, knee peak flexion 60-70 deg in swing) as the upper limits, and
+#: the least a 150 mm stroke under a 0.85 m leg (hip: 2 atan(79 / 853) = 10.6 deg)
+#: and a 50 mm lift (knee) need as the lower [deg].
+HIP_RANGE_DEG = (10.0, 40.0)
+KNEE_RANGE_DEG = (20.0, 70.0)
+KNEE_MIN_DEG = -2.0  # hyperextension allowed [deg]
+STANCE_KNEE_MAX_DEG = 17.0  # asked, 3 deg under the 20 deg target [deg]
+Z_TOL_M, SWING_TOL_M, SPEED_TOL = 0.0002, 0.002, 0.02
+HEIGHT_TOL_M = 0.0005
+CLEARANCE_M = 0.010  # rise asked of M after the line, as the ideal path's [m]
+ENVELOPE_TOL_M = 0.002
+#: Width of a length box and of an angle box about the start of a polish [m, rad].
+BOX_M, BOX_RAD = 0.10, 1.0
+
+
+def geometry_from_vector(x, stride: Stride) -> LegGeometry:
+    """The geometry of the design vector ``x`` (:data:`VARIABLE_NAMES`)."""
+    P = {k: np.array([x[i], x[i + 1]]) for k, i in
+         (("E", 1), ("F", 3), ("C", 5), ("D", 7), ("G", 9), ("H", 11), ("I", 13), ("J", 15),
+          ("K", 17))}
+    P["L"] = P["F"] + stride.thigh_m * down(x[19])
+    P["M"] = P["L"] + stride.shank_m * down(x[20])
+    return geometry_from_configuration(float(x[0]), **P)
+
+
+def vector_from_geometry(g: LegGeometry, phase: float) -> np.ndarray:
+    """The design vector of ``g`` (its configuration at crank angle 0)."""
+    kin = solve_leg(g, np.array([0.0]))
+    P = {k: v[0] for k, v in kin.p_AoP_W.items()}
+    out = [g.lengths.AB_m]
+    for k in ("E", "F", "C", "D", "G", "H", "I", "J", "K"):
+        out += list(P[k])
+    thigh, shank = P["L"] - P["F"], P["M"] - P["L"]
+    out += [math.atan2(thigh[0], -thigh[1]), math.atan2(shank[0], -shank[1]), phase]
+    return np.array(out, float)
+
+
+def box_about(x0, stride: Stride):
+    """Bounds of a polish about ``x0``: lengths +- BOX_M (times the scale), angles
+    +- BOX_RAD, the crank radius within 8-60 mm (times the scale) [m, rad]."""
+    lo, hi = x0 - BOX_M * stride.scale, x0 + BOX_M * stride.scale
+    lo[19:], hi[19:] = x0[19:] - BOX_RAD, x0[19:] + BOX_RAD
+    lo[0], hi[0] = 0.008 * stride.scale, 0.060 * stride.scale
+    return lo, hi
+
+
+def _hinge(v):
+    return max(0.0, float(v))
+
+
+@dataclasses.dataclass(frozen=True)
+class Ask:
+    """What one polish asks beyond the fixed tolerances: the level line's crank
+    angle [deg], the box about the hip (behind, ahead, above) [m] and the
+    transmission floor [deg].  Relaxing one of them maps the front."""
+
+    line_deg: float = LINE_DEG
+    envelope_m: tuple = ENVELOPE_M
+    mu_floor_deg: float = MU_FLOOR_DEG
+
+
+def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMPLES) -> np.ndarray:
+    """The residuals of the module docstring, without the loads."""
+    n = samples
+    size = 4 * n + 9 + 4 * n + 3 * len(POINT_NAMES) * n
+    try:
+        kin = solve_leg(geometry_from_vector(x, stride), crank_samples(n))
+    except AssemblyError as e:
+        return np.full(size, 30.0 * (2.0 - e.crank_angle_rad / (2 * math.pi)))
+    path = ideal_path(stride, crank_samples(n) - x[21], ask.line_deg)
+    line = path.on_line
+    M = kin.p_AoP_W["M"] - kin.p_AoP_W["F"]
+    sq = math.sqrt(n)
+    z_line = float(np.mean(M[line, 1]))
+    lift = path.z_m - path.z_m[line].mean()
+    # In the swing only the clearance matters: M rises at least as the ideal
+    # path's first CLEARANCE_M, so that the stance ends where the line does.
+    clear = np.maximum(0.0, z_line + np.minimum(lift, CLEARANCE_M) - M[:, 1])
+    rz = np.where(line, (M[:, 1] - z_line) / Z_TOL_M, clear / SWING_TOL_M)
+    # The speed asked on the line and while M is within the stance band of it.
+    near = line | (lift < 0.0015)
+    v_asked = stride.advance_per_half_rev_m / math.pi
+    speed = -kin.v_WP["M"][:, 0] / kin.phi_dot[1]
+    rv = np.where(near, (speed - v_asked) / (SPEED_TOL * v_asked), 0.0)
+    rx = np.zeros(n)
+    hip, knee = kin.hip_angle_deg, kin.knee_angle_deg
+    height = float(M[:, 1].max() - M[:, 1].min())
+    ranges = [(height - stride.swing_height_m) / HEIGHT_TOL_M,
+              _hinge(HIP_RANGE_DEG[0] - np.ptp(hip)), _hinge(np.ptp(hip) - HIP_RANGE_DEG[1]),
+              _hinge(KNEE_RANGE_DEG[0] - np.ptp(knee)), _hinge(np.ptp(knee) - KNEE_RANGE_DEG[1]),
+              _hinge(KNEE_MIN_DEG - knee.min()), _hinge(np.max(knee[near]) - STANCE_KNEE_MAX_DEG),
+              0.0, 0.0]
+    mu = np.concatenate([np.maximum(0.0, ask.mu_floor_deg - m) for m in
+                         kin.transmission_angle_deg.values()])
+    env = []
+    F = kin.p_AoP_W["F"]
+    for name in POINT_NAMES:
+        d = kin.p_AoP_W[name] - F
+        behind, ahead, above = ask.envelope_m
+        env += [np.maximum(0.0, -d[:, 0] - behind), np.maximum(0.0, d[:, 0] - ahead),
+                np.maximum(0.0, d[:, 1] - above)]
+    env = np.concatenate(env) / ENVELOPE_TOL_M
+    return np.concatenate([rz / sq, rv / sq, rx / sq, np.zeros(n), ranges, mu / sq, env / sq])
+
+
+def load_residuals(x, stride: Stride, pin_scale_N: float, torque_scale_Nm: float,
+                   samples: int = 60) -> np.ndarray:
+    """The stance load case (:func:`exodrake.synthesis.leg.stance_load_case`) of
+    the design: its largest pin force and crank torque over the given scales."""
+    from exodrake.synthesis.leg import stance_load_case
+
+    try:
+        pin, _, torque, _ = stance_load_case(geometry_from_vector(x, stride), samples)
+    except AssemblyError:
+        return np.array([10.0, 10.0])
+    return np.array([pin / pin_scale_N, torque / torque_scale_Nm])
+
+
+def polish(x0, stride: Stride, ask: Ask = Ask(), load_weight: float = 0.0,
+           max_nfev: int = 400, scales=(1000.0, 5.0)):
+    """Bounded least squares from ``x0`` in :func:`box_about` on the kinematic
+    residuals and, weighted by ``load_weight``, the load residuals; (x, lo, hi)."""
+    from scipy.optimize import least_squares
+
+    lo, hi = box_about(x0, stride)
+    x0 = np.clip(x0, lo, hi)
+
+    def residuals(x):
+        r = kinematic_residuals(x, stride, ask)
+        if load_weight > 0.0:
+            r = np.concatenate([r, load_weight * load_residuals(x, stride, *scales)])
+        return r
+
+    sol = least_squares(residuals, x0, bounds=(lo, hi), x_scale="jac", max_nfev=max_nfev)
+    return sol.x, lo, hi
+
+
+def at_bounds(x, lo, hi, rel_tol: float = 1e-6) -> list[str]:
+    """The names of the design variables within ``rel_tol`` of the box's width
+    of a bound."""
+    tol = rel_tol * (hi - lo)
+    return [VARIABLE_NAMES[i] for i in range(x.size)
+            if x[i] - lo[i] <= tol[i] or hi[i] - x[i] <= tol[i]]
