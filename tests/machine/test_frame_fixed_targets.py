@@ -202,5 +202,6 @@ def test_the_kinematics_summary_holds_the_figures_and_the_one_targets_table(tmp_
         t.figure for t in gait.FRAME_FIXED_TARGETS]
     for written, judged in zip(summary["targets"], gait.judge_targets(f)):
         assert written["met"] == judged["met"] and written["point"] == judged["point"]
-        assert written["value"] == pytest.approx(judged["value"], rel=1e-10)
+        assert written["value"] == (None if judged["value"] is None
+                                    else pytest.approx(judged["value"], rel=1e-10))
     assert "ovoid" in summary["ovoid_length_note"]
