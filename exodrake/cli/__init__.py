@@ -39,6 +39,9 @@ COMMANDS = {
     "nightly": ("nightly", "regression scenarios against the committed baselines"),
     "export": ("export", "`export opensim`: the machine, its motion and a run's loads in "
                          "OpenSim's formats"),
+    "design": ("design", "a leg geometry fitted to a patient's height (sprung or rigid "
+                         "ankle): its figures against the targets, the synthesis's front and "
+                         "a comparison with the reference"),
     "study": ("study", "a parameter study (grid, one at a time, Monte Carlo, Latin "
                        "hypercube) of report scenarios on dask.distributed"),
 }

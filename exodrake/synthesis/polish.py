@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from exodrake.machine.gait import HIP_RANGE_TARGET_DEG, KNEE_MIN_TARGET_DEG, KNEE_RANGE_TARGET_DEG
 from exodrake.machine.geometry import LegGeometry, geometry_from_configuration
 from exodrake.machine.kinematics import AssemblyError, POINT_NAMES, crank_samples, solve_leg
 from exodrake.synthesis.chains import down
@@ -30,13 +31,11 @@ VARIABLE_NAMES = ("AB", "E_x", "E_z", "F_x", "F_z", "C_x", "C_z", "D_x", "D_z", 
                   "H_x", "H_z", "I_x", "I_z", "J_x", "J_z", "K_x", "K_z", "thigh_angle",
                   "shank_angle", "phase")
 SAMPLES = 120
-#: Normal-gait ranges over a cycle (Winter 2009; Perry and Burnfield 2010: hip about
-#: 40 deg in all, knee peak flexion 60-70 deg in swing) as the upper limits, and
-#: the least a 150 mm stroke under a 0.85 m leg (hip: 2 atan(79 / 853) = 10.6 deg)
-#: and a 50 mm lift (knee) need as the lower [deg].
-HIP_RANGE_DEG = (10.0, 40.0)
-KNEE_RANGE_DEG = (20.0, 70.0)
-KNEE_MIN_DEG = -2.0  # hyperextension allowed [deg]
+#: The ranges asked: the targets' (exodrake.machine.gait, where their reasons
+#: are) with a 1 deg margin inside [deg].
+HIP_RANGE_DEG = (HIP_RANGE_TARGET_DEG[0] + 1.0, HIP_RANGE_TARGET_DEG[1] - 1.0)
+KNEE_RANGE_DEG = (KNEE_RANGE_TARGET_DEG[0] + 1.0, KNEE_RANGE_TARGET_DEG[1] - 1.0)
+KNEE_MIN_DEG = KNEE_MIN_TARGET_DEG + 3.0  # hyperextension allowed [deg]
 STANCE_KNEE_MAX_DEG = 17.0  # asked, 3 deg under the 20 deg target [deg]
 Z_TOL_M, SWING_TOL_M, SPEED_TOL = 0.0002, 0.002, 0.02
 HEIGHT_TOL_M = 0.0005
@@ -90,6 +89,10 @@ class Ask:
     line_deg: float = LINE_DEG
     envelope_m: tuple = ENVELOPE_M
     mu_floor_deg: float = MU_FLOOR_DEG
+    #: Ask M to follow the ideal path's swing too (its height and fore-aft
+    #: position), not only to clear the floor: a start far from the targets
+    #: then moves like a gait while it finds the line.
+    track_swing: bool = False
 
 
 def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMPLES) -> np.ndarray:
@@ -109,6 +112,8 @@ def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMP
     # In the swing only the clearance matters: M rises at least as the ideal
     # path's first CLEARANCE_M, so that the stance ends where the line does.
     clear = np.maximum(0.0, z_line + np.minimum(lift, CLEARANCE_M) - M[:, 1])
+    if ask.track_swing:
+        clear = M[:, 1] - z_line - lift
     rz = np.where(line, (M[:, 1] - z_line) / Z_TOL_M, clear / SWING_TOL_M)
     # The speed asked on the line and while M is within the stance band of it.
     near = line | (lift < 0.0015)
@@ -116,6 +121,9 @@ def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMP
     speed = -kin.v_WP["M"][:, 0] / kin.phi_dot[1]
     rv = np.where(near, (speed - v_asked) / (SPEED_TOL * v_asked), 0.0)
     rx = np.zeros(n)
+    if ask.track_swing:
+        x_line = float(np.mean(M[line, 0] - path.x_m[line]))
+        rx = np.where(line, 0.0, (M[:, 0] - path.x_m - x_line) / (5 * SWING_TOL_M))
     hip, knee = kin.hip_angle_deg, kin.knee_angle_deg
     height = float(M[:, 1].max() - M[:, 1].min())
     ranges = [(height - stride.swing_height_m) / HEIGHT_TOL_M,

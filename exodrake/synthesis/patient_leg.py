@@ -1,0 +1,231 @@
+"""A leg geometry fitted to one patient, for a sole on an ankle (``sprung``, the
+foot path that matters is M's) or fixed to the shank (``rigid``).
+
+Method (deterministic: a seeded start, fixed sample counts and evaluation
+limits, one process):
+
+1. The start: the reference geometry scaled by the patient's height over the
+   design patient's (a geometrically similar leg), its thigh and shank set to
+   the patient's (:mod:`exodrake.synthesis.stride`), its joint points moved by
+   a seeded random offset of :data:`START_JITTER_M` (times the scale).
+2. A continuation of polishes (:mod:`exodrake.synthesis.polish`) on the
+   figures the targets judge, the level line asked over longer and longer
+   crank angles (:data:`LINE_STEPS`); each step is a row of the front.
+3. What binds: from the best step (every target met, else the most met and the
+   longest stance), polishes with one constraint relaxed (:data:`PROBES`).
+4. The loads: from the best step, polishes with the stance load case's largest
+   pin force and crank torque weighted in (:data:`LOAD_WEIGHTS`).  Every
+   polish is a row of the front; the design adopted is the one of least
+   largest pin force among the best step and those meeting every target it
+   met with a stance at most 2 deg shorter.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from exodrake.machine.gait import (frame_fixed_figures, gait_metrics, judge_targets,
+                                   stance_indices, targets_for_advance)
+from exodrake.machine.geometry import (REFERENCE_GEOMETRY_FILE, LegGeometry, load_geometry,
+                                       validate_geometry)
+from exodrake.machine.kinematics import crank_samples, solve_leg
+from exodrake.synthesis import polish as po
+from exodrake.synthesis.stride import Stride, patient_stride
+
+ANKLE_KINDS = ("sprung", "rigid")
+CRANK_SPEED_RAD_S = 4.0  # the paper's [rad/s]
+FIGURE_SAMPLES = 720
+START_JITTER_M = 0.002  # seeded offset of the start's joint points [m]
+#: The continuation: (what is asked, least-squares evaluations).  First the
+#: ideal path's whole shape over a 180 deg line (from the reference, far from
+#: the targets), then only the line, its clearance and the figures, the line
+#: lengthened step by step.
+LINE_STEPS = ((po.Ask(180.0, track_swing=True), 200),) * 4 + (
+    (po.Ask(150.0), 300), (po.Ask(160.0), 300), (po.Ask(170.0), 300))
+#: Probes of what binds, from the best step: its line with one constraint
+#: relaxed (the transmission floor to 26 deg; the box about the hip to 600 mm
+#: behind, 300 ahead and 300 above).  Rows of the front, adopted only if they
+#: still meet every target the best step met.
+PROBES = (("transmission floor 26 deg", dict(mu_floor_deg=26.0)),
+          ("box about the hip relaxed", dict(envelope_m=(0.600, 0.300, 0.300))))
+PROBE_NFEV = 300
+#: Weights of the load residuals (largest pin force / 1 kN, crank torque / 5 N m).
+LOAD_WEIGHTS = (0.3, 1.0)
+LOAD_NFEV = 60
+#: The ankle's stops the figures judge when the geometry gives none [rad]: normal
+#: gait's range (Schwartz 2008 free speed mean -19.8 .. +11.8 deg), rounded outward.
+DEFAULT_ANKLE_STOPS_RAD = (-0.35, 0.21)
+
+
+def scaled_reference(stride: Stride) -> LegGeometry:
+    """The reference geometry with every length and point times the stride's scale."""
+    g = load_geometry(REFERENCE_GEOMETRY_FILE)
+    k = stride.scale
+    for p in (g.pivots.E, g.pivots.F):
+        p.x_m, p.z_m = p.x_m * k, p.z_m * k
+    for f in dataclasses.fields(g.lengths):
+        setattr(g.lengths, f.name, getattr(g.lengths, f.name) * k)
+    for f in dataclasses.fields(g.points):
+        lp = getattr(g.points, f.name)
+        lp.u_m, lp.v_m = lp.u_m * k, lp.v_m * k
+    return g
+
+
+def start_vector(stride: Stride, seed: int) -> np.ndarray:
+    """Step 1 of the module docstring: the design vector to polish from."""
+    g = scaled_reference(stride)
+    kin = solve_leg(g, crank_samples(FIGURE_SAMPLES))
+    idx = stance_indices(kin.p_AoP_W["M"][:, 1])
+    x = po.vector_from_geometry(g, float(crank_samples(FIGURE_SAMPLES)[idx[0]]))
+    rng = np.random.default_rng(seed)
+    x[1:19] += START_JITTER_M * stride.scale * rng.standard_normal(18)
+    return x
+
+
+def design_figures(g: LegGeometry, stride: Stride, ankle: str,
+                   variables_at_bound: list[str] | None = None) -> dict:
+    """Every figure the targets judge (:func:`exodrake.machine.gait.frame_fixed_figures`
+    for the ankle kind, at 720 samples and the paper's crank speed), the stance
+    load case (:func:`exodrake.synthesis.leg.stance_load_case`) and, for a
+    synthesis, how many design variables sit at a bound."""
+    from exodrake.machine.mass_properties import SOLE_LENGTH_M, SOLE_THICKNESS_M, sole_pose
+    from exodrake.synthesis.leg import stance_load_case
+
+    kin = solve_leg(g, crank_samples(FIGURE_SAMPLES), CRANK_SPEED_RAD_S)
+    m = gait_metrics(kin)
+    _, level = sole_pose(g)
+    f = {**dataclasses.asdict(m),
+         **frame_fixed_figures(kin, CRANK_SPEED_RAD_S, SOLE_LENGTH_M, SOLE_THICKNESS_M, level,
+                               ankle, DEFAULT_ANKLE_STOPS_RAD)}
+    P = kin.p_AoP_W
+    f["thigh_m"] = float(np.mean(np.linalg.norm(P["L"] - P["F"], axis=1)))
+    f["shank_m"] = float(np.mean(np.linalg.norm(P["M"] - P["L"], axis=1)))
+    pin, joint, torque, weight = stance_load_case(g, 360)
+    f.update(stance_load_peak_pin_force_N=pin, stance_load_peak_pin=joint,
+             stance_load_peak_crank_torque_Nm=torque, stance_load_weight_N=weight)
+    if variables_at_bound is not None:
+        f["design_variables_at_bound"] = float(len(variables_at_bound))
+        f["design_variables_at_bound_names"] = ", ".join(variables_at_bound) or "none"
+    return f
+
+
+def judged(figures: dict, stride: Stride) -> list[dict]:
+    """The targets (the patient's advance) judged on ``figures``."""
+    return judge_targets(figures, targets_for_advance(stride.advance_per_half_rev_m))
+
+
+def _missed(rows: list[dict]) -> list[str]:
+    return [r["figure"] for r in rows if r["met"] is False]
+
+
+@dataclasses.dataclass
+class Candidate:
+    """One design of the synthesis: a row of the front."""
+
+    step: str  # what made it
+    x: np.ndarray  # design vector (polish.VARIABLE_NAMES)
+    geometry: LegGeometry
+    figures: dict
+    targets: list[dict]
+
+    @property
+    def missed(self) -> list[str]:
+        return _missed(self.targets)
+
+    def row(self) -> dict:
+        f = self.figures
+        return {"step": self.step, "missed": self.missed,
+                **{k: f.get(k) for k in FRONT_FIGURES}}
+
+
+#: The figures a front row shows.
+FRONT_FIGURES = ("ground_stance_angle_deg", "stance_advance_per_half_rev_m",
+                 "ground_stance_speed_variation", "step_height_m", "stance_knee_max_deg",
+                 "hip_range_deg", "knee_range_deg", "min_transmission_angle_deg",
+                 "envelope_behind_hip_m", "envelope_ahead_of_hip_m", "envelope_above_hip_m",
+                 "stance_load_peak_pin_force_N", "stance_load_peak_pin",
+                 "stance_load_peak_crank_torque_Nm", "design_variables_at_bound")
+
+
+def _candidate(step, x, lo, hi, stride, ankle) -> Candidate:
+    g = validate_geometry(po.geometry_from_vector(x, stride))
+    f = design_figures(g, stride, ankle, po.at_bounds(x, lo, hi))
+    return Candidate(step, x.copy(), g, f, judged(f, stride))
+
+
+def _rank(c: Candidate):
+    """Fewest targets missed, then the longest stance, then the least pin force."""
+    return (len(c.missed), -c.figures["ground_stance_angle_deg"],
+            c.figures["stance_load_peak_pin_force_N"])
+
+
+@dataclasses.dataclass
+class SynthesisResult:
+    stride: Stride
+    ankle: str
+    seed: int
+    adopted: Candidate
+    front: list[Candidate]
+
+
+def synthesize(patient_height_m: float, ankle: str = "sprung", seed: int = 1,
+               line_steps=LINE_STEPS, load_weights=LOAD_WEIGHTS, probes=PROBES,
+               log=lambda s: None
+               ) -> SynthesisResult:
+    """The method of the module docstring; ``log`` gets one line per step."""
+    if ankle not in ANKLE_KINDS:
+        raise ValueError(f"ankle = {ankle!r}: allowed are {', '.join(ANKLE_KINDS)}")
+    stride = patient_stride(patient_height_m)
+    x = start_vector(stride, seed)
+    front = []
+    asks = {}
+    for i, (ask, nfev) in enumerate(line_steps):
+        x, lo, hi = po.polish(x, stride, ask, max_nfev=nfev)
+        name = f"{i + 1}: line {ask.line_deg:g} deg" + (", swing tracked" if ask.track_swing
+                                                          else "")
+        c = _candidate(name, x, lo, hi, stride, ankle)
+        front.append(c)
+        asks[name] = ask
+        log(_progress(f"step {i + 1} of {len(line_steps)} (line {ask.line_deg:g} deg)", c))
+    best = min(front, key=_rank)
+    kept = set(best.missed)
+    later = []
+    for what, change in probes:
+        x, lo, hi = po.polish(best.x, stride, dataclasses.replace(asks[best.step], **change),
+                              max_nfev=PROBE_NFEV)
+        c = _candidate(f"probe from {best.step}: {what}", x, lo, hi, stride, ankle)
+        front.append(c)
+        later.append(c)
+        log(_progress(f"probe: {what}", c))
+    for w in load_weights:
+        x, lo, hi = po.polish(best.x, stride, asks[best.step], load_weight=w,
+                              max_nfev=LOAD_NFEV)
+        c = _candidate(f"loads x {w:g} from {best.step}", x, lo, hi, stride, ankle)
+        front.append(c)
+        later.append(c)
+        log(_progress(f"loads weighted {w:g}", c))
+    pool = [best] + [c for c in later if set(c.missed) <= kept
+                     and c.figures["ground_stance_angle_deg"]
+                     >= best.figures["ground_stance_angle_deg"] - 2.0]
+    adopted = min(pool, key=lambda c: c.figures["stance_load_peak_pin_force_N"])
+    return SynthesisResult(stride, ankle, seed, adopted, front)
+
+
+def _progress(what: str, c: Candidate) -> str:
+    f = c.figures
+    return (f"{what}: stance {f['ground_stance_angle_deg']:.1f} deg, advance "
+            f"{f['stance_advance_per_half_rev_m'] * 1e3:.1f} mm, speed variation "
+            f"{f['ground_stance_speed_variation']:.3f}, largest pin "
+            f"{f['stance_load_peak_pin_force_N']:.0f} N; missed: "
+            f"{', '.join(c.missed) or 'none'}")
+
+
+def front_table(result: SynthesisResult) -> list[dict]:
+    """The front's rows, JSON-ready."""
+    return [c.row() for c in result.front]
+
+
+

@@ -1,0 +1,124 @@
+"""The fitted leg's synthesis: the stride's scaling, the vectorized sub-chains
+against the package's closed form, the design vector, the figures by two
+routes, and a reduced-budget synthesis (assembles everywhere, deterministic)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from exodrake.machine import gait
+from exodrake.machine.geometry import geometry_to_yaml, load_geometry
+from exodrake.machine.kinematics import POINT_NAMES, crank_samples, solve_leg
+from exodrake.synthesis import chains, function_generation as fg, patient_leg as pl
+from exodrake.synthesis import polish as po
+from exodrake.synthesis.stride import ideal_path, line_depth_m, patient_stride
+
+pytest.importorskip("scipy")
+
+#: A schedule a test can afford: one short polish, no load-weighted polish.
+QUICK = dict(line_steps=((po.Ask(150.0), 20),), load_weights=(), probes=())
+
+
+@pytest.mark.parametrize("height_m", [1.55, 1.75, 1.90])
+def test_the_stride_scales_with_the_leg_and_the_ideal_path_advances_as_asked(height_m):
+    s = patient_stride(height_m)
+    assert s.thigh_m == pytest.approx(0.245 * height_m, rel=1e-12)
+    assert s.shank_m == pytest.approx(0.246 * height_m, rel=1e-12)
+    assert s.advance_per_half_rev_m == pytest.approx(0.150 * height_m / 1.75, rel=1e-12)
+    p = ideal_path(s, crank_samples(720))
+    st = gait.ground_stance(p.x_m, p.z_m, 4.0 * p.dx_m_rad, 4.0, "M")
+    # The line alone carries the frame the advance asked (one speed, 180 deg);
+    # the measured stance adds the lift-off and touch-down inside the band.
+    assert st.advance_per_half_rev_m == pytest.approx(s.advance_per_half_rev_m, rel=0.01)
+    assert abs(st.advance_route_residual_m) < 5e-4
+    assert st.stance_angle_deg >= 185.0 and st.stance_speed_variation <= 0.2
+    # The line's middle, nearest the hip, has the knee at the asked flexion.
+    assert math.degrees(np.max(p.knee_rad[p.on_line])) == pytest.approx(14.0, abs=0.05)
+    assert line_depth_m(s) < s.thigh_m + s.shank_m
+
+
+def test_the_sub_chains_put_every_point_where_the_closed_form_does():
+    s = patient_stride(1.75)
+    rng = np.random.default_rng(3)
+    g = pl.scaled_reference(s)
+    x = po.vector_from_geometry(g, 0.0)
+    g = po.geometry_from_vector(x, s)
+    kin = solve_leg(g, crank_samples(90))
+    # The sub-chains' variables of the same leg, read off its configuration at 0.
+    P0 = {k: v[0] for k, v in kin.p_AoP_W.items()}
+    D_u, D_v = g.points.D_on_BC.u_m, g.points.D_on_BC.v_m
+    y = np.array([g.lengths.AB_m, *P0["E"], g.lengths.BC_m, g.lengths.CE_m, D_u, D_v,
+                  *P0["F"], g.lengths.FG_m, g.lengths.DG_m, 0.0])
+    pts, _, gap = chains.hip_chain(y, crank_samples(90), (g.branches.ECB, g.branches.DGF))
+    assert gap == 0.0
+    pts["L"] = kin.p_AoP_W["L"]
+    K = g.points.M_on_LK  # M's coordinates give K's: K is on the base line L->K
+    lk = g.lengths.LK_m
+    # K in the shank's coordinates with u along L->M.
+    ang = math.atan2(K.v_m, K.u_m)
+    w = np.array([g.points.H_on_DG.u_m, g.points.H_on_DG.v_m, g.lengths.FI_m, g.lengths.HI_m,
+                  g.points.J_on_FI.u_m, g.points.J_on_FI.v_m, g.lengths.JK_m,
+                  lk * math.cos(-ang), lk * math.sin(-ang)])
+    P, _, _, gap = chains.knee_chain(w, pts, s.shank_m, (g.branches.FIH, g.branches.JKL))
+    assert gap == 0.0
+    for name in POINT_NAMES:
+        assert np.max(np.abs(P[name] - kin.p_AoP_W[name])) < 1e-9, name
+    del rng
+
+
+def test_the_design_vector_round_trips_and_keeps_the_patients_leg():
+    s = patient_stride(1.62)
+    x = pl.start_vector(s, seed=5)
+    g = po.geometry_from_vector(x, s)
+    kin = solve_leg(g, crank_samples(360))
+    thigh = np.linalg.norm(kin.p_AoP_W["L"] - kin.p_AoP_W["F"], axis=1)
+    shank = np.linalg.norm(kin.p_AoP_W["M"] - kin.p_AoP_W["L"], axis=1)
+    assert np.allclose(thigh, s.thigh_m, atol=1e-12) and np.allclose(shank, s.shank_m, atol=1e-12)
+    assert np.allclose(po.vector_from_geometry(g, x[21]), x, atol=1e-12)
+
+
+def test_a_sprung_designs_stance_is_ms_and_its_two_advance_routes_agree():
+    s = patient_stride(1.75)
+    g = load_geometry()
+    f = pl.design_figures(g, s, "sprung")
+    kin = solve_leg(g, crank_samples(720))
+    M = kin.p_AoP_W["M"]
+    st = gait.ground_stance(M[:, 0], M[:, 1], kin.v_WP["M"][:, 0], 4.0, "M")
+    assert f["ground_stance_point"] == "M"
+    assert f["ground_stance_angle_deg"] == st.stance_angle_deg
+    assert abs(f["stance_advance_per_half_rev_m"] - f["stance_advance_speed_route_m"]) < 1e-3
+    # The ankle turns opposite to the shank while the sole lies flat.
+    idx = gait.stance_indices(M[:, 1])
+    turn = math.degrees(np.ptp(np.unwrap(kin.phi[9][idx])))
+    assert math.degrees(f["ankle_stance_max_rad"] - f["ankle_stance_min_rad"]) == \
+        pytest.approx(turn, abs=1e-9)
+    rigid = pl.design_figures(g, s, "rigid")
+    assert rigid["ground_stance_point"] == "sole lowest point"
+    assert "ankle_stance_min_rad" not in rigid
+
+
+def test_a_reduced_synthesis_assembles_everywhere_and_is_deterministic():
+    a = pl.synthesize(1.75, "sprung", 2, **QUICK)
+    b = pl.synthesize(1.75, "sprung", 2, **QUICK)
+    assert geometry_to_yaml(a.adopted.geometry) == geometry_to_yaml(b.adopted.geometry)
+    kin = solve_leg(a.adopted.geometry, crank_samples(3600))  # raises if a dyad opens
+    L = a.adopted.geometry.lengths
+    for p, q, length in (("A", "B", L.AB_m), ("B", "C", L.BC_m), ("C", "E", L.CE_m),
+                         ("D", "G", L.DG_m), ("F", "G", L.FG_m), ("H", "I", L.HI_m),
+                         ("J", "K", L.JK_m), ("L", "K", L.LK_m)):
+        d = np.linalg.norm(kin.p_AoP_W[q] - kin.p_AoP_W[p], axis=1)
+        assert np.max(np.abs(d - length)) < 1e-9, (p, q)
+    # A different seed starts elsewhere and so ends elsewhere.
+    c = pl.synthesize(1.75, "sprung", 3, **QUICK)
+    assert geometry_to_yaml(c.adopted.geometry) != geometry_to_yaml(a.adopted.geometry)
+
+
+def test_the_stages_residuals_are_at_their_tolerance_scale():
+    s = patient_stride(1.75)
+    bounds = chains.bounds(chains.HIP_VARIABLES, s.scale)
+    y = np.array([(lo + hi) / 2 for lo, hi in bounds])
+    r = fg.hip_residuals(y, s, 60, (1, 1))
+    assert r.shape == (3 * 60 + 3 + 6 * 60,) and np.all(np.isfinite(r))
