@@ -48,10 +48,11 @@ def validate(patient_height_m, ankle, seed, walk_steps) -> None:
 
 
 def run(*, patient_height_m: float, out_dir: str | Path, ankle: str = "sprung", seed: int = 1,
-        walk_steps: int = 0, line_steps=None, load_weights=None) -> dict:
+        walk_steps: int = 0, line_steps=None, load_weights=None, probes=None) -> dict:
     """The recipe; returns the targets summary (targets.json's content).
-    ``line_steps`` and ``load_weights`` override the synthesis's schedule (a
-    shorter one for quick runs)."""
+    ``line_steps``, ``load_weights`` and ``probes`` override the synthesis's
+    schedule (:func:`exodrake.synthesis.patient_leg.synthesize`; a shorter one
+    for quick runs)."""
     from exodrake.machine.geometry import geometry_to_yaml
     from exodrake.synthesis import patient_leg as pl
     from exodrake.synthesis.design_page import comparison_files, geometry_header
@@ -61,8 +62,8 @@ def run(*, patient_height_m: float, out_dir: str | Path, ankle: str = "sprung", 
     # Stage 1: the synthesis, one line of progress per step.
     logger.info(f"design: synthesis for a {patient_height_m:g} m patient, {ankle} ankle, "
                 f"seed {seed}")
-    kwargs = {k: v for k, v in (("line_steps", line_steps), ("load_weights", load_weights))
-              if v is not None}
+    kwargs = {k: v for k, v in (("line_steps", line_steps), ("load_weights", load_weights),
+                                ("probes", probes)) if v is not None}
     result = pl.synthesize(patient_height_m, ankle, seed, log=logger.info, **kwargs)
     adopted = result.adopted
     summary = {

@@ -1,0 +1,89 @@
+"""``exodrake design``: bad input exits 2 and writes nothing; a reduced-budget run
+writes its files, their figures re-measured from the written geometry, the same
+bytes for the same seed; the full synthesis for a short and a tall patient
+(slow)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from exodrake.cli import main
+from exodrake.machine.geometry import load_geometry
+from exodrake.stages import design
+from exodrake.synthesis import patient_leg as pl
+from exodrake.synthesis import polish as po
+from exodrake.synthesis.stride import patient_stride
+
+pytest.importorskip("scipy")
+
+QUICK = dict(line_steps=((po.Ask(150.0), 15),), load_weights=(), probes=())
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--patient-height", "2.5"], "--patient-height = '2.5': allowed is a number in [1.2, 2.1] m"),
+    (["--patient-height", "nan"], "--patient-height = 'nan'"),
+    (["--patient-height", "1.7", "--ankle", "hinged"], "invalid choice: 'hinged'"),
+    (["--patient-height", "1.7", "--seed", "-1"], "--seed = '-1': allowed is a whole number"),
+    (["--patient-height", "1.7", "--walk-steps", "9"], "--walk-steps = '9'"),
+])
+def test_bad_input_exits_2_naming_the_option_and_writes_nothing(tmp_path, capsys, argv,
+                                                                message):
+    out = tmp_path / "design"
+    with pytest.raises(SystemExit) as stop:  # argparse's own errors exit too
+        raise SystemExit(main(["design", *argv, "--out", str(out)]))
+    assert stop.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_the_stage_refuses_bad_typed_values_before_any_work(tmp_path):
+    with pytest.raises(design.UsageError, match=r"--ankle = 'flat': allowed is one of "
+                                                r"sprung, rigid"):
+        design.run(patient_height_m=1.75, ankle="flat", out_dir=tmp_path / "d")
+    with pytest.raises(design.UsageError, match=r"--patient-height = 0.9"):
+        design.run(patient_height_m=0.9, out_dir=tmp_path / "d")
+    assert not (tmp_path / "d").exists()
+
+
+def test_a_reduced_run_writes_its_files_whose_figures_the_geometry_gives_again(tmp_path):
+    a = design.run(patient_height_m=1.68, seed=4, out_dir=tmp_path / "a", **QUICK)
+    b = design.run(patient_height_m=1.68, seed=4, out_dir=tmp_path / "b", **QUICK)
+    for name in ("geometry.yaml", "targets.json", "front.json", "front/00.yaml"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+    page = (tmp_path / "a" / "comparison" / "index.md").read_text()
+    assert "| target | asked | reference | design |" in page
+    assert (tmp_path / "a" / "comparison" / "foot_paths.svg").is_file()
+    g = load_geometry(tmp_path / "a" / "geometry.yaml")
+    again = pl.design_figures(g, patient_stride(1.68), "sprung")
+    written = json.loads((tmp_path / "a" / "targets.json").read_text())
+    for r in written["targets"]:
+        if r["value"] is not None and r["figure"] in again:
+            assert again[r["figure"]] == pytest.approx(r["value"], rel=1e-9, abs=1e-12), \
+                r["figure"]
+    assert written["advance_per_half_rev_asked_m"] == pytest.approx(0.150 * 1.68 / 1.75)
+    assert written["targets"][0]["target"] == "144.0 mm +- 3 %"
+    header = (tmp_path / "a" / "geometry.yaml").read_text().splitlines()
+    assert header[0].startswith("# Leg geometry of exodrake fitted by `exodrake design "
+                                "--patient-height 1.68 --ankle sprung --seed 4`")
+    assert np.isfinite(written["figures"]["stance_load_peak_pin_force_N"])
+
+
+#: The targets every fitted design meets; the stance (>= 185 deg) binds (the
+#: synthesis's docstring and the front say why) and is asked only to be as
+#: long as the front reached for the design patient.
+HELD = ("stance_advance_per_half_rev_m", "ground_stance_speed_variation", "step_height_m",
+        "stance_knee_max_deg", "hip_range_deg", "knee_range_deg", "knee_min_deg",
+        "min_transmission_angle_deg", "envelope_behind_hip_m", "envelope_ahead_of_hip_m",
+        "envelope_above_hip_m", "ankle_stance_stop_margin_rad", "design_variables_at_bound")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("height_m", [1.55, 1.90])
+def test_a_short_and_a_tall_patients_designs_meet_the_frame_fixed_targets(height_m):
+    result = pl.synthesize(height_m, "sprung", 1)
+    met = {r["figure"]: r["met"] for r in result.adopted.targets}
+    assert [f for f in HELD if met[f] is not True] == []
+    assert result.adopted.figures["ground_stance_angle_deg"] >= 140.0
