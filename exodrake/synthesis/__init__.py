@@ -1,1 +1,4 @@
-"""The leg's geometry synthesis (the reference leg and what every candidate is measured with): before the pipeline, it writes the geometry file the pipeline reads; needs scipy."""
+"""The leg's geometry synthesis, before the pipeline: the reference leg
+(``reference``), what every candidate is measured with (``leg``), and a leg
+fitted to a patient (``patient_leg``: the stride, the sub-chains, their function
+generation, the polish, the comparison page); needs scipy."""

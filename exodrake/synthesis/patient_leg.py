@@ -39,22 +39,25 @@ ANKLE_KINDS = ("sprung", "rigid")
 CRANK_SPEED_RAD_S = 4.0  # the paper's [rad/s]
 FIGURE_SAMPLES = 720
 START_JITTER_M = 0.002  # seeded offset of the start's joint points [m]
-#: The continuation: (what is asked, least-squares evaluations).  First the
-#: ideal path's whole shape over a 180 deg line (from the reference, far from
-#: the targets), then only the line, its clearance and the figures, the line
-#: lengthened step by step.
-LINE_STEPS = ((po.Ask(180.0, track_swing=True), 200),) * 4 + (
-    (po.Ask(150.0), 300), (po.Ask(160.0), 300), (po.Ask(170.0), 300))
+#: The continuation: (what is asked, least-squares evaluations, weight of the
+#: loads).  First the ideal path's whole shape over a 180 deg line (from the
+#: reference, far from the targets), then only the line, its clearance and the
+#: figures, the line lengthened step by step, the loads weighted in so that a
+#: longer line is not bought with a linkage near toggle (tens of kN).
+LINE_STEPS = ((po.Ask(180.0, track_swing=True), 200, 0.0),) * 4 + (
+    (po.Ask(150.0), 150, 0.3), (po.Ask(160.0), 150, 0.3), (po.Ask(170.0), 150, 0.3))
 #: Probes of what binds, from the best step: its line with one constraint
 #: relaxed (the transmission floor to 26 deg; the box about the hip to 600 mm
 #: behind, 300 ahead and 300 above).  Rows of the front, adopted only if they
 #: still meet every target the best step met.
 PROBES = (("transmission floor 26 deg", dict(mu_floor_deg=26.0)),
           ("box about the hip relaxed", dict(envelope_m=(0.600, 0.300, 0.300))))
-PROBE_NFEV = 300
-#: Weights of the load residuals (largest pin force / 1 kN, crank torque / 5 N m).
-LOAD_WEIGHTS = (0.3, 1.0)
+PROBE_NFEV = 150
+#: Weights of the load residuals (largest pin force / 1 kN, crank torque / 5 N m)
+#: of the load-weighted polishes from the best step.
+LOAD_WEIGHTS = (1.0, 3.0)
 LOAD_NFEV = 60
+STEP_LOAD_WEIGHT = 0.3  # the probes' [-]
 #: The ankle's stops the figures judge when the geometry gives none [rad]: normal
 #: gait's range (Schwartz 2008 free speed mean -19.8 .. +11.8 deg), rounded outward.
 DEFAULT_ANKLE_STOPS_RAD = (-0.35, 0.21)
@@ -182,8 +185,8 @@ def synthesize(patient_height_m: float, ankle: str = "sprung", seed: int = 1,
     x = start_vector(stride, seed)
     front = []
     asks = {}
-    for i, (ask, nfev) in enumerate(line_steps):
-        x, lo, hi = po.polish(x, stride, ask, max_nfev=nfev)
+    for i, (ask, nfev, load_weight) in enumerate(line_steps):
+        x, lo, hi = po.polish(x, stride, ask, load_weight=load_weight, max_nfev=nfev)
         name = f"{i + 1}: line {ask.line_deg:g} deg" + (", swing tracked" if ask.track_swing
                                                           else "")
         c = _candidate(name, x, lo, hi, stride, ankle)
@@ -195,7 +198,7 @@ def synthesize(patient_height_m: float, ankle: str = "sprung", seed: int = 1,
     later = []
     for what, change in probes:
         x, lo, hi = po.polish(best.x, stride, dataclasses.replace(asks[best.step], **change),
-                              max_nfev=PROBE_NFEV)
+                              load_weight=STEP_LOAD_WEIGHT, max_nfev=PROBE_NFEV)
         c = _candidate(f"probe from {best.step}: {what}", x, lo, hi, stride, ankle)
         front.append(c)
         later.append(c)

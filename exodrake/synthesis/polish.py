@@ -93,6 +93,7 @@ class Ask:
     #: position), not only to clear the floor: a start far from the targets
     #: then moves like a gait while it finds the line.
     track_swing: bool = False
+    stance_knee_max_deg: float = STANCE_KNEE_MAX_DEG
 
 
 def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMPLES) -> np.ndarray:
@@ -129,8 +130,8 @@ def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMP
     ranges = [(height - stride.swing_height_m) / HEIGHT_TOL_M,
               _hinge(HIP_RANGE_DEG[0] - np.ptp(hip)), _hinge(np.ptp(hip) - HIP_RANGE_DEG[1]),
               _hinge(KNEE_RANGE_DEG[0] - np.ptp(knee)), _hinge(np.ptp(knee) - KNEE_RANGE_DEG[1]),
-              _hinge(KNEE_MIN_DEG - knee.min()), _hinge(np.max(knee[near]) - STANCE_KNEE_MAX_DEG),
-              0.0, 0.0]
+              _hinge(KNEE_MIN_DEG - knee.min()),
+              _hinge(np.max(knee[near]) - ask.stance_knee_max_deg), 0.0, 0.0]
     mu = np.concatenate([np.maximum(0.0, ask.mu_floor_deg - m) for m in
                          kin.transmission_angle_deg.values()])
     env = []

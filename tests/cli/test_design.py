@@ -19,7 +19,7 @@ from exodrake.synthesis.stride import patient_stride
 
 pytest.importorskip("scipy")
 
-QUICK = dict(line_steps=((po.Ask(150.0), 15),), load_weights=(), probes=())
+QUICK = dict(line_steps=((po.Ask(150.0), 15, 0.0),), load_weights=(), probes=())
 
 
 @pytest.mark.parametrize("argv, message", [

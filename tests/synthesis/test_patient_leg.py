@@ -19,7 +19,7 @@ from exodrake.synthesis.stride import ideal_path, line_depth_m, patient_stride
 pytest.importorskip("scipy")
 
 #: A schedule a test can afford: one short polish, no load-weighted polish.
-QUICK = dict(line_steps=((po.Ask(150.0), 20),), load_weights=(), probes=())
+QUICK = dict(line_steps=((po.Ask(150.0), 20, 0.0),), load_weights=(), probes=())
 
 
 @pytest.mark.parametrize("height_m", [1.55, 1.75, 1.90])
