@@ -170,7 +170,6 @@ def sdf_text(geometry: LegGeometry, *, legs=LEGS, closure: str = "ball",
     if shaft is None:  # one leg: its own crank only
         from exodrake.machine.mass_properties import crank_mass_properties
         shaft = crank_mass_properties(geometry, +1.0, y_m=poses[legs[0]].y_m)
-    L = geometry.lengths
     lines = []
     w = lines.append
     name = "exoskeleton" if len(legs) == 2 else f"exoskeleton_{legs[0]}_leg"
@@ -178,6 +177,22 @@ def sdf_text(geometry: LegGeometry, *, legs=LEGS, closure: str = "ball",
     w("<!--\n" + escape(_header(geometry, legs, closure, source)) + "-->\n")
     w("<sdf version=\"1.9\" xmlns:drake=\"http://drake.mit.edu\">\n")
     w(f"  <model name=\"{name}\">\n")
+    w(_frame_and_shaft_text(geometry, legs, poses, shaft))
+    for leg in legs:
+        w(_leg_links_text(geometry, leg, poses[leg], local, masses, sole, p_LSo, sole_pitch))
+        w(_tree_joints_text(leg, local))
+        if closure != "none":
+            w(_loop_closures_text(leg, local, closure))
+    w("  </model>\n</sdf>\n")
+    return "".join(lines)
+
+
+def _frame_and_shaft_text(geometry: LegGeometry, legs, poses, shaft) -> str:
+    """The frame, the shaft carrying the given legs' crank arms, and the joint
+    shaft_A between them."""
+    L = geometry.lengths
+    lines = []
+    w = lines.append
     # Frame.
     w("    <link name=\"frame\">\n")
     w(_inertial_text(frame_mass_properties(geometry), "      "))
@@ -199,64 +214,81 @@ def sdf_text(geometry: LegGeometry, *, legs=LEGS, closure: str = "ball",
       "      <pose>0 0 0 0 0 0</pose>\n"
       "      <axis><xyz>0 -1 0</xyz></axis>\n"
       "    </joint>\n")
-    for leg in legs:
-        pose = poses[leg]
-        for link, (base, end, others) in LINK_POINTS.items():
-            bname = f"{leg}_{link}"
-            phi = pose.phi[link]
-            p = pose.p_W[base]
-            w(f"    <link name=\"{bname}\">\n")
-            w(f"      <pose>{_pose_text((p[0], pose.y_m, p[1]), pitch=-phi)}</pose>\n")
-            mp = masses[link]
-            pts = local[link]
-            if link == "shank_LKM":
-                c, s_ = math.cos(sole_pitch), math.sin(sole_pitch)
-                R = np.array([[c, 0, s_], [0, 1, 0], [-s_, 0, c]])  # R_y(pitch)
-                mp = mp.combined(MassProperties(sole.mass_kg, p_LSo, R @ sole.I_Bcm_B @ R.T))
-            w(_inertial_text(mp, "      "))
-            w(_bar_visual(f"{base}{end}", pts[base], pts[end], geometry))
-            for o in others:
-                w(_bar_visual(f"{base}{o}", pts[base], pts[o], geometry))
-            if link == "shank_LKM":
-                w(_sole_geometry(p_LSo, sole_pitch))
-            w("    </link>\n")
-        for jname, (parent, child, point) in TREE_JOINTS.items():
-            pj = local[child][point]
-            parent_name = parent if parent in ("frame", "shaft") else f"{leg}_{parent}"
-            w(f"    <joint name=\"{leg}_{jname}\" type=\"revolute\">\n"
-              f"      <parent>{parent_name}</parent><child>{leg}_{child}</child>\n"
-              f"      <pose>{_pose_text((pj[0], 0.0, pj[1]))}</pose>\n"
-              "      <axis><xyz>0 -1 0</xyz><limit><effort>0</effort></limit></axis>\n"
-              "    </joint>\n")
-        for cname, (body_a, body_b, point) in LOOP_JOINTS.items():
-            pa, pb = local[body_a][point], local[body_b][point]
-            if closure == "none":
-                continue
-            if closure == "ball":
-                w(f"    <!-- loop {leg}_{cname}: point {point} of {body_a} on {body_b} -->\n"
-                  "    <drake:ball_constraint>\n"
-                  f"      <drake:ball_constraint_body_A>{leg}_{body_a}</drake:ball_constraint_body_A>\n"
-                  f"      <drake:ball_constraint_body_B>{leg}_{body_b}</drake:ball_constraint_body_B>\n"
-                  f"      <drake:ball_constraint_p_AP>{pa[0]:.17g} 0 {pa[1]:.17g}</drake:ball_constraint_p_AP>\n"
-                  f"      <drake:ball_constraint_p_BQ>{pb[0]:.17g} 0 {pb[1]:.17g}</drake:ball_constraint_p_BQ>\n"
-                  "    </drake:ball_constraint>\n")
-            else:
-                # Bushing frames with z along the hinge axis (roll pi/2), so the free
-                # planar rotation is yaw and never meets the roll-pitch-yaw gimbal lock.
-                for body, pp in ((body_a, pa), (body_b, pb)):
-                    w(f"    <frame name=\"{leg}_{cname}_on_{body}\" attached_to=\"{leg}_{body}\">\n"
-                      f"      <pose>{_pose_text((pp[0], 0.0, pp[1]), roll=math.pi / 2)}</pose>\n"
-                      "    </frame>\n")
-                k, d = BUSHING_STIFFNESS_N_M, BUSHING_DAMPING_N_S_M
-                w("    <drake:linear_bushing_rpy>\n"
-                  f"      <drake:bushing_frameA>{leg}_{cname}_on_{body_a}</drake:bushing_frameA>\n"
-                  f"      <drake:bushing_frameC>{leg}_{cname}_on_{body_b}</drake:bushing_frameC>\n"
-                  "      <drake:bushing_torque_stiffness>0 0 0</drake:bushing_torque_stiffness>\n"
-                  "      <drake:bushing_torque_damping>0 0 0</drake:bushing_torque_damping>\n"
-                  f"      <drake:bushing_force_stiffness>{k:g} {k:g} {k:g}</drake:bushing_force_stiffness>\n"
-                  f"      <drake:bushing_force_damping>{d:g} {d:g} {d:g}</drake:bushing_force_damping>\n"
-                  "    </drake:linear_bushing_rpy>\n")
-    w("  </model>\n</sdf>\n")
+    return "".join(lines)
+
+
+def _leg_links_text(geometry: LegGeometry, leg: str, pose: LegPose, local, masses, sole,
+                    p_LSo, sole_pitch) -> str:
+    """One leg's moving links at their reference pose; the shank carries the sole."""
+    lines = []
+    w = lines.append
+    for link, (base, end, others) in LINK_POINTS.items():
+        bname = f"{leg}_{link}"
+        phi = pose.phi[link]
+        p = pose.p_W[base]
+        w(f"    <link name=\"{bname}\">\n")
+        w(f"      <pose>{_pose_text((p[0], pose.y_m, p[1]), pitch=-phi)}</pose>\n")
+        mp = masses[link]
+        pts = local[link]
+        if link == "shank_LKM":
+            c, s_ = math.cos(sole_pitch), math.sin(sole_pitch)
+            R = np.array([[c, 0, s_], [0, 1, 0], [-s_, 0, c]])  # R_y(pitch)
+            mp = mp.combined(MassProperties(sole.mass_kg, p_LSo, R @ sole.I_Bcm_B @ R.T))
+        w(_inertial_text(mp, "      "))
+        w(_bar_visual(f"{base}{end}", pts[base], pts[end], geometry))
+        for o in others:
+            w(_bar_visual(f"{base}{o}", pts[base], pts[o], geometry))
+        if link == "shank_LKM":
+            w(_sole_geometry(p_LSo, sole_pitch))
+        w("    </link>\n")
+    return "".join(lines)
+
+
+def _tree_joints_text(leg: str, local) -> str:
+    """One leg's spanning-tree revolute joints."""
+    lines = []
+    for jname, (parent, child, point) in TREE_JOINTS.items():
+        pj = local[child][point]
+        parent_name = parent if parent in ("frame", "shaft") else f"{leg}_{parent}"
+        lines.append(
+            f"    <joint name=\"{leg}_{jname}\" type=\"revolute\">\n"
+            f"      <parent>{parent_name}</parent><child>{leg}_{child}</child>\n"
+            f"      <pose>{_pose_text((pj[0], 0.0, pj[1]))}</pose>\n"
+            "      <axis><xyz>0 -1 0</xyz><limit><effort>0</effort></limit></axis>\n"
+            "    </joint>\n")
+    return "".join(lines)
+
+
+def _loop_closures_text(leg: str, local, closure: str) -> str:
+    """One leg's loop closures: ball constraints, or stiff bushings."""
+    lines = []
+    w = lines.append
+    for cname, (body_a, body_b, point) in LOOP_JOINTS.items():
+        pa, pb = local[body_a][point], local[body_b][point]
+        if closure == "ball":
+            w(f"    <!-- loop {leg}_{cname}: point {point} of {body_a} on {body_b} -->\n"
+              "    <drake:ball_constraint>\n"
+              f"      <drake:ball_constraint_body_A>{leg}_{body_a}</drake:ball_constraint_body_A>\n"
+              f"      <drake:ball_constraint_body_B>{leg}_{body_b}</drake:ball_constraint_body_B>\n"
+              f"      <drake:ball_constraint_p_AP>{pa[0]:.17g} 0 {pa[1]:.17g}</drake:ball_constraint_p_AP>\n"
+              f"      <drake:ball_constraint_p_BQ>{pb[0]:.17g} 0 {pb[1]:.17g}</drake:ball_constraint_p_BQ>\n"
+              "    </drake:ball_constraint>\n")
+            continue
+        # Bushing frames with z along the hinge axis (roll pi/2), so the free
+        # planar rotation is yaw and never meets the roll-pitch-yaw gimbal lock.
+        for body, pp in ((body_a, pa), (body_b, pb)):
+            w(f"    <frame name=\"{leg}_{cname}_on_{body}\" attached_to=\"{leg}_{body}\">\n"
+              f"      <pose>{_pose_text((pp[0], 0.0, pp[1]), roll=math.pi / 2)}</pose>\n"
+              "    </frame>\n")
+        k, d = BUSHING_STIFFNESS_N_M, BUSHING_DAMPING_N_S_M
+        w("    <drake:linear_bushing_rpy>\n"
+          f"      <drake:bushing_frameA>{leg}_{cname}_on_{body_a}</drake:bushing_frameA>\n"
+          f"      <drake:bushing_frameC>{leg}_{cname}_on_{body_b}</drake:bushing_frameC>\n"
+          "      <drake:bushing_torque_stiffness>0 0 0</drake:bushing_torque_stiffness>\n"
+          "      <drake:bushing_torque_damping>0 0 0</drake:bushing_torque_damping>\n"
+          f"      <drake:bushing_force_stiffness>{k:g} {k:g} {k:g}</drake:bushing_force_stiffness>\n"
+          f"      <drake:bushing_force_damping>{d:g} {d:g} {d:g}</drake:bushing_force_damping>\n"
+          "    </drake:linear_bushing_rpy>\n")
     return "".join(lines)
 
 
