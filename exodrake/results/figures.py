@@ -156,7 +156,7 @@ class DynamicsFigures:
     peak_Fx_N: dict = dataclasses.field(default_factory=dict)  # joint -> world x [N]
     peak_Fz_N: dict = dataclasses.field(default_factory=dict)  # joint -> world z [N]
     peak_force_N: dict = dataclasses.field(default_factory=dict)  # joint -> resultant [N]
-    motor_sizing: dict = dataclasses.field(default_factory=dict)  # exodrake.dynamics.inverse_dynamics [unit]
+    motor_sizing: dict = dataclasses.field(default_factory=dict)  # exodrake.dynamics.motor_sizing [unit]
     exoskeleton_moving_mass_kg: float | None = None  # [kg]
     human_mass_both_legs_kg: float | None = None  # the patient's legs carried [kg]
     # (field[, joint]) -> {"time_s", "crank_angle_rad"} of the peak

@@ -53,6 +53,7 @@ import pandas as pd
 from exodrake.dynamics import inverse_dynamics as dyn
 from exodrake.dynamics import drake_checks as dyn_checks
 from exodrake.dynamics import newton_euler
+from exodrake.dynamics.motor_sizing import MotorSizing, motor_sizing
 from exodrake.machine.anthropometry import (DEFAULT_ANTHROPOMETRY, PatientConfig,
                                             anthropometric_table, fit_warnings, human_segments,
                                             human_segments_per_kg, validate_patient)
@@ -133,7 +134,7 @@ class DynamicsRunResult:
     result: dyn.InverseDynamicsResult
     """The direct solve for the patient: torque [N m], every joint force [N] in W and
     in the distal link frame, energies [J], along ``result.motion``."""
-    sizing: dyn.MotorSizing
+    sizing: MotorSizing
     """Motor sizing (peaks over the run; RMS, means, work over the steady cycles)."""
     checks: dict
     """check name -> {"residual", "tolerance", "passed", "detail"}."""
@@ -245,7 +246,7 @@ def run(*, patient_mass_kg: float = math.nan, patient_height_m: float = 1.75,
     say(f"inverse dynamics at {times.size} samples over {times[-1]:.2f} s")
     loop = dyn.solve_loop_motion(model, ctx_patient, motion)
     result = dyn.inverse_dynamics(model, ctx_patient, motion, loop)
-    sizing = dyn.motor_sizing(result, steady_start, scenario.cycles, scenario.gear_ratio,
+    sizing = motor_sizing(result, steady_start, scenario.cycles, scenario.gear_ratio,
                               scenario.efficiency)
 
     checks = {

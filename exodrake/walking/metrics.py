@@ -31,8 +31,8 @@ from exodrake.machine.topology import LEGS
 from exodrake.walking import bearings as iso281
 from exodrake.dynamics.inverse_dynamics import JOINT_NAMES
 from exodrake.walking.joint_loads import MOVING_AVERAGE_WINDOW_S, robust_figures
-from exodrake.walking.pin_forces import (ROUTE_AGREEMENT_TOLERANCE,
-                                      SHAFT_TORQUE_AGREEMENT_TOLERANCE)
+from exodrake.walking.pin_force_recorder import (ROUTE_AGREEMENT_TOLERANCE,
+                                              SHAFT_TORQUE_AGREEMENT_TOLERANCE)
 from exodrake.walking.config import BALL_GAP_TOLERANCE_M
 
 if TYPE_CHECKING:
@@ -57,7 +57,7 @@ WALK_TOLERANCES = {
     "momentum_balance_relative": 0.01,  # when the summary does not state it [-]
     # The per-step Newton-Euler pin forces against Drake's port / the joint's
     # peak, and the Newton-Euler shaft torque against the net actuation / the
-    # largest actuation, when the summary does not state them (walk_pin_forces).
+    # largest actuation, when the summary does not state them (pin_force_recorder).
     "pin_force_routes_relative": ROUTE_AGREEMENT_TOLERANCE,  # [-]
     "shaft_torque_routes_relative": SHAFT_TORQUE_AGREEMENT_TOLERANCE,  # [-]
     "energy_residual_relative": ENERGY_RESIDUAL_TOLERANCE,  # [-]
@@ -160,16 +160,7 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
     windows = _revolution_windows(result, config.crank_speed_rad_s)
     steps = len(windows)
     distance = float(result.frame_x_m[-1])  # the frame starts at x = 0
-    threshold = CONTACT_THRESHOLD_FRACTION * result.weight_carried_N
-    dt_row = config.sample_period_s
-    heights, duty, slip = {}, {}, {}
-    for leg in LEGS:
-        z = result.p_WP_W[(leg, "sole")][:, 2]
-        per_rev = [float(z[w].max() - z[w].min()) for w in windows if w.any()]
-        heights[leg] = float(np.mean(per_rev)) if per_rev else float(z.max() - z.min())
-        contact = result.contact_F_W[leg][:, 2] > threshold
-        duty[leg] = float(contact.mean())
-        slip[leg] = float(np.sum(result.slip_speed_m_s[leg][contact]) * dt_row)
+    heights, duty, slip = _foot_figures(result, windows, config.sample_period_s)
     step_height = float(np.mean(list(heights.values())))
     peaks = joint_peaks(result)
     p_max = {leg: float(result.contact_peak_pressure_Pa[leg].max()) for leg in LEGS}
@@ -180,7 +171,6 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
         later |= w
     fz_total = sum(result.contact_F_W[leg][:, 2] for leg in LEGS)
     mean_fz = float(np.mean(fz_total[later])) if later.any() else math.nan
-    tol = WALK_TOLERANCES
     # Frame height after the first revolution (the start from rest settles in it).
     z_later = result.frame_z_m[later] if later.any() else result.frame_z_m
     peak_over_weight = {joint: max(result.peak_reaction_N[f"{leg}_{joint}"] for leg in LEGS)
@@ -226,20 +216,44 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
         "simulated_time_s": float(result.time_s[-1]),
         "time_step_s": result.time_step_s,
         "time_steps_taken": result.steps_taken,
-        "checks": {
-            "loop_gap_within_1e-5_m": bool(result.loop_gap_m.max() <= tol["max_loop_gap_m"]),
-            "energy_budget_residual_within_2_percent": bool(
-                abs(budget.residual_relative) <= tol["energy_residual_relative"]),
-            "revolution_mean_vertical_force_within_2_percent_of_weight": bool(
-                abs(mean_fz - result.weight_carried_N)
-                <= tol["weight_balance_relative"] * result.weight_carried_N)
-            if math.isfinite(mean_fz) else None,
-            "momentum_balance_within_1_percent_of_peak_force": bool(
-                result.momentum_balance.passed),
-            "pin_forces_newton_euler_vs_drake_port_within_tolerance": bool(
-                result.joint_loads.agreement.passed),
-        },
+        "checks": _walk_checks(result, budget, mean_fz),
         "paper": paper,
+    }
+
+
+def _foot_figures(result: WalkResult, windows: list, dt_row_s: float
+                  ) -> tuple[dict, dict, dict]:
+    """Per leg: the sole's step height [m] (mean over the revolutions of its
+    height range), its duty factor [-] (the share of rows carrying more than
+    :data:`CONTACT_THRESHOLD_FRACTION` of the weight) and its slip distance [m]
+    (the slip speed integrated over those rows)."""
+    threshold = CONTACT_THRESHOLD_FRACTION * result.weight_carried_N
+    heights, duty, slip = {}, {}, {}
+    for leg in LEGS:
+        z = result.p_WP_W[(leg, "sole")][:, 2]
+        per_rev = [float(z[w].max() - z[w].min()) for w in windows if w.any()]
+        heights[leg] = float(np.mean(per_rev)) if per_rev else float(z.max() - z.min())
+        contact = result.contact_F_W[leg][:, 2] > threshold
+        duty[leg] = float(contact.mean())
+        slip[leg] = float(np.sum(result.slip_speed_m_s[leg][contact]) * dt_row_s)
+    return heights, duty, slip
+
+
+def _walk_checks(result: WalkResult, budget, mean_fz: float) -> dict:
+    """The walk's self-checks against :data:`WALK_TOLERANCES` (True when met)."""
+    tol = WALK_TOLERANCES
+    return {
+        "loop_gap_within_1e-5_m": bool(result.loop_gap_m.max() <= tol["max_loop_gap_m"]),
+        "energy_budget_residual_within_2_percent": bool(
+            abs(budget.residual_relative) <= tol["energy_residual_relative"]),
+        "revolution_mean_vertical_force_within_2_percent_of_weight": bool(
+            abs(mean_fz - result.weight_carried_N)
+            <= tol["weight_balance_relative"] * result.weight_carried_N)
+        if math.isfinite(mean_fz) else None,
+        "momentum_balance_within_1_percent_of_peak_force": bool(
+            result.momentum_balance.passed),
+        "pin_forces_newton_euler_vs_drake_port_within_tolerance": bool(
+            result.joint_loads.agreement.passed),
     }
 
 

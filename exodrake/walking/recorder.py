@@ -20,17 +20,18 @@ its target is at most 10 %):
   (plain floats, :class:`exodrake.walking.pin_forces.LoopGaps`), the contact
   surfaces (they exist only during their step) and, every ``PORT_ROWS``-th
   row, Drake's reaction port: the independent route the Newton-Euler forces
-  are compared with (:class:`exodrake.walking.pin_forces.RouteAgreement`) and the
+  are compared with (:class:`exodrake.walking.pin_force_recorder.RouteAgreement`) and the
   forces the momentum check balances.
 * **From the rows' states (numpy, vectorised).**  Points of the soles, their
   velocities and accelerations, energies and slip speeds
-  (:class:`RowKinematics`), equal to Drake's queries to rounding.
+  (:class:`~exodrake.walking.row_kinematics.RowKinematics`), equal to Drake's
+  queries to rounding.
 
 :attr:`WalkRecorder.seconds` is the wall time spent in all of this (``exodrake
 bench walk`` reports it as ``recorder_share``).
 
-The result (a quarter of the module: :class:`WalkResult`'s documented fields),
-the probe, the rows' kinematics and the recorder are read together (what a walk keeps, and where each piece comes from).
+The result (:class:`WalkResult`'s documented fields), the probe and the
+recorder are read together: what a walk keeps, and where each piece comes from.
 """
 
 from __future__ import annotations
@@ -44,11 +45,12 @@ import numpy as np
 from exodrake.machine.geometry import y_rotation
 from exodrake.walking.joint_loads import (MomentumBalance, build_joint_load_model,
                                   momentum_balance)
-from exodrake.walking.pin_forces import (JointLoadRecorder, JointLoads, LoopGaps,
-                                      build_newton_euler_model)
+from exodrake.walking.pin_force_recorder import JointLoadRecorder, JointLoads
+from exodrake.walking.pin_forces import LoopGaps, build_newton_euler_model
 from exodrake.machine.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, SOLE_WIDTH_M,
                                       link_local_points, sole_pose)
 from exodrake.model.loop_kinematics import loop_cut_points
+from exodrake.walking.row_kinematics import RowKinematics
 
 
 class Probe:
@@ -252,114 +254,8 @@ class WalkResult:
 #: Drake's reaction port is read at every PORT_ROWS-th row of the result (the
 #: first, then every 20 ms at the default 5 ms rows): the independent route the
 #: per-step Newton-Euler forces are compared with, and the forces the momentum
-#: check balances (:class:`exodrake.walking.pin_forces.RouteAgreement`).
+#: check balances (:class:`exodrake.walking.pin_force_recorder.RouteAgreement`).
 PORT_ROWS = 4
-
-
-class RowKinematics:
-    """The rows' kinematic read-outs from their states alone (numpy, vectorised
-    over the rows after the run instead of Drake queries at each row): the
-    shank points' positions and velocities, the slip speed at a contact
-    centroid, kinetic and gravitational potential energy.  Planar tree
-    kinematics of :mod:`exodrake.walking.joint_loads`; the frame and whatever moves
-    with it (translating only) through their constant Jacobians.  Agrees with
-    Drake's queries to rounding (tests/walking/test_joint_loads.py)."""
-
-    def __init__(self, walker, ctx, model, ne, probe):
-        from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
-
-        plant = walker.plant
-        self.model, self.ne, self.nq = model, ne, plant.num_positions()
-        self.g = model.gravity_m_s2
-        col = {n: k for k, n in enumerate(model.body_names)}
-        self.shank = {leg: col[f"{leg}_shank_LKM"] for leg in walker.machine.legs}
-        #: Each shank origin's (constant) y in W [m]: the legs' planes.
-        self.shank_y_m = {leg: float(plant.EvalBodyPoseInWorld(
-            ctx, walker.machine.body(f"{leg}_shank_LKM")).translation()[1])
-            for leg in walker.machine.legs}
-        self.p_L9 = {"M": probe.p_L9M, "sole": probe.p_L9So}
-        moving = set(model.body_port_index)
-        W, q0 = plant.world_frame(), plant.GetPositions(ctx)
-        self.q0 = q0.copy()
-        #: Bodies outside the 17 (the frame and what it carries): mass [kg],
-        #: CoM Jacobian (3, nv), CoM position at q0 [m]; they only translate.
-        self.others = []
-        for i in range(1, plant.num_bodies()):
-            body = plant.get_body(BodyIndex(i))
-            if i in moving:
-                continue
-            M = body.CalcSpatialInertiaInBodyFrame(ctx)
-            if M.get_mass() == 0.0:
-                continue
-            com = np.asarray(M.get_com()).reshape(3, 1)
-            Jw = plant.CalcJacobianAngularVelocity(ctx, JacobianWrtVariable.kV,
-                                                   body.body_frame(), W, W)
-            if np.max(np.abs(Jw)) > 0.0:
-                raise ValueError(f"body {body.name()}: rotates; the energy read-out "
-                                 "assumes every body but the 17 only translates")
-            Jv = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV,
-                                                        body.body_frame(), com, W, W)
-            p0 = plant.CalcPointsPositions(ctx, body.body_frame(), com, W)[:, 0]
-            self.others.append((M.get_mass(), Jv, p0))
-        self.I_y = ne.I_cm_y_kg_m2
-
-    def _tree(self, q: np.ndarray, v: np.ndarray) -> dict:
-        from exodrake.walking.joint_loads import tree_kinematics
-
-        return tree_kinematics(self.model, q, v, np.zeros_like(v), self.ne.frame_q_index)
-
-    def tree(self, x: np.ndarray) -> dict:
-        """The tree's kinematics (:func:`exodrake.walking.joint_loads.tree_kinematics`,
-        with origins and velocities) at the states x = [q; v] (n, nx)."""
-        return self._tree(x[:, :self.nq], x[:, self.nq:])
-
-    def points(self, q: np.ndarray, v: np.ndarray, k: dict | None = None) -> dict:
-        """(leg, "M" | "sole") -> (p_WP (n, 3) [m], v_WP (n, 3) [m/s], p_L9P in W
-        (n, 3) [m], w_WL9 (n, 3) [rad/s]) at states (q, v) (n, nq / nv); ``k``
-        their :meth:`tree`, if already computed."""
-        k = self._tree(q, v) if k is None else k
-        out = {}
-        for leg, b in self.shank.items():
-            c, s_, w = k["cos"][b], k["sin"][b], k["w"][b]
-            for name, p in self.p_L9.items():
-                r = np.zeros((q.shape[0], 3))
-                r[:, 0], r[:, 1], r[:, 2] = c * p[0] + s_ * p[2], p[1], -s_ * p[0] + c * p[2]
-                pos, vel, omega = r.copy(), np.zeros_like(r), np.zeros_like(r)
-                pos[:, 0] += k["ox"][b]
-                pos[:, 1] += self.shank_y_m[leg]
-                pos[:, 2] += k["oz"][b]
-                vel[:, 0] = k["vx"][b] + w * r[:, 2]
-                vel[:, 2] = k["vz"][b] - w * r[:, 0]
-                omega[:, 1] = w
-                out[(leg, name)] = (pos, vel, r, omega)
-        return out
-
-    def slip_speeds_m_s(self, k: dict, leg: str, p_W: np.ndarray) -> np.ndarray:
-        """Horizontal speed [m/s] of the shank points at ``p_W`` (m, 3) [m] in W,
-        at the m states of :meth:`tree` ``k``: |(v_x, v_y)| of
-        v_WL9o + w x (p - p_WL9o) (v_y = 0: the machine moves in the x-z plane)."""
-        b = self.shank[leg]
-        return np.abs(k["vx"][b] + k["w"][b] * (p_W[:, 2] - k["oz"][b]))
-
-    def energies_J(self, q: np.ndarray, v: np.ndarray, k: dict | None = None
-                   ) -> tuple[np.ndarray, np.ndarray]:
-        """(kinetic, gravitational potential with z = 0 at the ground) [J] at
-        states (q, v): sum of 1/2 m |v_Bcm|^2 + 1/2 I_y w^2 and m g z_Bcm; ``k``
-        their :meth:`tree`, if already computed."""
-        k = self._tree(q, v) if k is None else k
-        com = self.model.p_BoBcm_B_m
-        rcx = k["cos"] * com[:, 0:1] + k["sin"] * com[:, 2:3]
-        rcz = -k["sin"] * com[:, 0:1] + k["cos"] * com[:, 2:3]
-        w = k["w"]
-        vcx, vcz = k["vx"] + w * rcz, k["vz"] - w * rcx
-        m = self.model.mass_kg[:, None]
-        ke = np.sum(0.5 * m * (vcx ** 2 + vcz ** 2) + 0.5 * self.I_y[:, None] * w ** 2, axis=0)
-        pe = np.sum(m * self.g * (k["oz"] + rcz), axis=0)
-        for mass, Jv, p0 in self.others:
-            vel = v @ Jv.T
-            ke = ke + 0.5 * mass * np.sum(vel ** 2, axis=1)
-            pe = pe + mass * self.g * (p0[2] + (q - self.q0) @ Jv[2])
-        return ke, pe
 
 
 class WalkRecorder:
@@ -517,6 +413,33 @@ class WalkRecorder:
     def rows(self) -> int:
         return len(self._rows["t"])
 
+    def _momentum_balance(self, recorded: JointLoads, n: int, contact: dict,
+                          peak_force_N: float) -> tuple[MomentumBalance, dict]:
+        """The momentum check at the rows where Drake's port was read, and its
+        inputs.  It evaluates at the state at the start of each row's step, as
+        Drake's discrete ports do."""
+        q0, v0 = (a[:n] for a in self.loads.row_start_states())
+        at = recorded.port_rows[recorded.port_rows < n]
+        inputs = {"rows": at, "A": recorded.row_A_W[:n][at], "q": q0[at], "v": v0[at],
+                  "F_W": recorded.port_row_F_W[:at.size]}
+        t = np.array(self._rows["t"], dtype=float)
+        balance = momentum_balance(self.loads_model, t[at], inputs["F_W"],
+                                   {leg: f[at] for leg, f in contact.items()},
+                                   inputs["A"], inputs["q"], inputs["v"], peak_force_N)
+        return balance, inputs
+
+    def _work_integrals(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Over every step, in step order (Drake's logs): the shaft's actuation
+        [N m], and the cumulative shaft and contact work [J]."""
+        u_steps = np.concatenate(self._u) if self._u else np.zeros(0)
+        tau_steps = np.concatenate(self._tau_c) if self._tau_c else \
+            np.zeros((0, self.plant.num_velocities()))
+        V_steps = self.loads.step_velocities()
+        w_shaft = cumulative_work_J(u_steps, V_steps[:, self.probe.crank.velocity_start()],
+                                    self.dt)
+        w_contact = cumulative_work_J(np.ascontiguousarray(tau_steps), V_steps, self.dt)
+        return u_steps, w_shaft, w_contact
+
     def result(self, wall_time_s: float, steps_taken: int, upper_body_mass_kg: float
                ) -> WalkResult:
         """The :class:`WalkResult` of what was recorded (its assembly is counted in
@@ -540,15 +463,7 @@ class WalkRecorder:
         contact = {k: arr(v_)[:n].reshape(n, 3) for k, v_ in self._contact["F"].items()}
         peak_force = max((p["F_N"] for p in recorded.peak.values()), default=0.0)
         A_rows = recorded.row_A_W[:n]
-        # The state at the start of each row's step: the momentum check, like
-        # Drake's discrete ports, evaluates there.
-        q0, v0 = (a[:n] for a in self.loads.row_start_states())
-        at = recorded.port_rows[recorded.port_rows < n]
-        inputs = {"rows": at, "A": A_rows[at], "q": q0[at], "v": v0[at],
-                  "F_W": recorded.port_row_F_W[:at.size]}
-        balance = momentum_balance(model, arr(rows["t"])[at], inputs["F_W"],
-                                   {leg: f[at] for leg, f in contact.items()},
-                                   inputs["A"], inputs["q"], inputs["v"], peak_force)
+        balance, inputs = self._momentum_balance(recorded, n, contact, peak_force)
         # The rows' kinematics from their states; the points' accelerations from
         # the shank's (JL3): a_WP = a_WL9o + alpha x p + w x (w x p), p = R_WL9 p_L9P.
         tree = self.kinematics.tree(X)
@@ -560,14 +475,8 @@ class WalkRecorder:
             A = A_rows[:, col[leg]]
             accel[(leg, p)] = A[:, 3:] + np.cross(A[:, :3], r) + np.cross(w, np.cross(w, r))
         slip = self.slip_speeds_m_s(0, n)
-        # Work integrals over every step (Drake's logs, in step order).
         steps = np.array(self._row_step, dtype=int)
-        u_steps = np.concatenate(self._u) if self._u else np.zeros(0)
-        tau_steps = np.concatenate(self._tau_c) if self._tau_c else \
-            np.zeros((0, self.plant.num_velocities()))
-        V_steps = self.loads.step_velocities()
-        w_shaft = cumulative_work_J(u_steps, V_steps[:, probe.crank.velocity_start()], self.dt)
-        w_contact = cumulative_work_J(np.ascontiguousarray(tau_steps), V_steps, self.dt)
+        u_steps, w_shaft, w_contact = self._work_integrals()
         torque = u_steps[steps]
         z = q[:, probe.frame_z.position_start()]
         out = WalkResult(

@@ -254,9 +254,27 @@ def simulate_walk(geometry: LegGeometry, config: WalkConfig, *,
                     *(k for k in changes if 0 < k < n_steps)})
     simulator = Simulator(walker.diagram, root)
     wall0 = time.perf_counter()
+    failure = _run_stops(simulator, recorder, checks, stops, changes, n_steps,
+                         steps_per_sample, steps_per_frame, config.duration_s,
+                         progress, progress_period_s)
+    wall = time.perf_counter() - wall0
+    if failure is not None:
+        raise WalkDiverged(*failure, _partial(recorder, wall, upper)) from None
+    out = recorder.result(wall, recorder.steps, upper)
+    out.run_wall_time_s = time.perf_counter() - wall0
+    return out
+
+
+def _run_stops(simulator, recorder: WalkRecorder, checks: StopChecks, stops: list,
+               changes: dict, n_steps: int, steps_per_sample: int, steps_per_frame: int,
+               duration_s: float, progress, progress_period_s: float):
+    """Advance the simulator from stop to stop (time-step indices), recording
+    and checking at each; the timed changes are applied at theirs.  Returns the
+    failure (time [s], cause), or None if the run reached its end."""
+    root = simulator.get_context()
+    dt = recorder.dt
     failure = None  # (time [s], cause)
     last_progress = 0.0
-
     try:
         simulator.Initialize()
         recorder.frame(0.0)
@@ -280,18 +298,13 @@ def simulate_walk(geometry: LegGeometry, config: WalkConfig, *,
                 last_progress = t_now
                 # Debug only: the caller's ``progress`` is what a user sees (the
                 # command line's goes through logging at INFO, with its prefix).
-                logger.debug("simulated %.1f of %.1f s", t_now, config.duration_s)
+                logger.debug("simulated %.1f of %.1f s", t_now, duration_s)
                 if progress is not None:
-                    progress(t_now, config.duration_s)
+                    progress(t_now, duration_s)
     except RuntimeError as e:
         failure = _record_steps(recorder, checks, False, steps_per_frame) or \
             (root.get_time(), f"solver failure: {e}")
-    wall = time.perf_counter() - wall0
-    if failure is not None:
-        raise WalkDiverged(*failure, _partial(recorder, wall, upper)) from None
-    out = recorder.result(wall, recorder.steps, upper)
-    out.run_wall_time_s = time.perf_counter() - wall0
-    return out
+    return failure
 
 
 def _start(walker: Walker, geometry: LegGeometry, config: WalkConfig,

@@ -78,7 +78,7 @@ class Walker:
     total_mass_kg: float  # everything that moves [kg]
     obstacle_geometry_id: object = None  # GeometryId of a hazard's obstacle box, if any
     #: Per-step VectorLogSinks of the state, actuation and contact forces the
-    #: recorder reads (walk_recorder.add_walk_logs).
+    #: recorder reads (recorder.add_walk_logs).
     logs: dict = None
 
 

@@ -20,6 +20,7 @@ import pytest
 from exodrake.dynamics import inverse_dynamics as dyn
 from exodrake.dynamics import drake_checks as dyn_checks
 from exodrake.dynamics import newton_euler as ne
+from exodrake.dynamics.motor_sizing import motor_sizing
 from exodrake.machine.anthropometry import PatientConfig, human_segments, human_segments_per_kg
 from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, load_geometry
 from tests.helpers import handmade_geometry
@@ -201,8 +202,8 @@ def test_motor_sizing_through_a_gear():
     profile = dyn.CrankProfile(4.0, 0.0)
     times, first = profile.sample_times(2, 36)
     result = dyn.inverse_dynamics(model, ctx, profile.at(times))
-    shaft = dyn.motor_sizing(result, first, 2)
-    geared = dyn.motor_sizing(result, first, 2, gear_ratio=20.0, efficiency=0.8)
+    shaft = motor_sizing(result, first, 2)
+    geared = motor_sizing(result, first, 2, gear_ratio=20.0, efficiency=0.8)
     # Frictionless at constant speed: the net work per revolution vanishes.
     assert abs(shaft.work_per_cycle_J) <= 1e-9 * shaft.positive_work_per_cycle_J
     assert shaft.peak_motor_torque_Nm == shaft.peak_shaft_torque_Nm

@@ -16,8 +16,8 @@ from exodrake.walking.joint_loads import (MOMENTUM_BALANCE_TOLERANCE, body_accel
                                   build_joint_load_model, momentum_balance,
                                   moving_average, pitch_rad, robust_figures, rotate_y,
                                   times_G_T)
-from exodrake.walking.pin_forces import (ROUTE_AGREEMENT_TOLERANCE, JointLoadRecorder, LoopGaps,
-                                      build_newton_euler_model, newton_euler_joint_forces)
+from exodrake.walking.pin_force_recorder import ROUTE_AGREEMENT_TOLERANCE, JointLoadRecorder
+from exodrake.walking.pin_forces import LoopGaps, build_newton_euler_model, newton_euler_joint_forces
 from exodrake.model.loop_kinematics import loop_cut_points, loop_gap_queries, loop_gaps_W
 from exodrake.stages.walk import make_config
 from exodrake.walking.simulation import simulate_walk
@@ -311,11 +311,12 @@ def test_robust_figures_by_hand():
 
 
 def test_row_kinematics_match_drakes_queries(leg):
-    """The rows' read-outs from their states (walk_recorder.RowKinematics: shank
+    """The rows' read-outs from their states (walking.row_kinematics.RowKinematics: shank
     points' positions and velocities, the slip speed at a point, kinetic and
     gravitational potential energy) equal Drake's queries on a context at the
     same random states, to 1e-12 relative (positions to 1e-12 m)."""
-    from exodrake.walking.recorder import Probe, RowKinematics, gravity_potential_energy_J
+    from exodrake.walking.recorder import Probe, gravity_potential_energy_J
+    from exodrake.walking.row_kinematics import RowKinematics
 
     walker, root, plant, ctx, model = _walker_at_start(leg)
     probe = Probe(walker)

@@ -1,0 +1,116 @@
+"""The rows' kinematic read-outs of a walk from their states alone: the shank
+points, slip speeds and energies, vectorised over the rows after the run
+(:class:`RowKinematics`), for :class:`exodrake.walking.recorder.WalkRecorder`.
+
+Stage 5 (simulation), read-out.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class RowKinematics:
+    """The rows' kinematic read-outs from their states alone (numpy, vectorised
+    over the rows after the run instead of Drake queries at each row): the
+    shank points' positions and velocities, the slip speed at a contact
+    centroid, kinetic and gravitational potential energy.  Planar tree
+    kinematics of :mod:`exodrake.walking.joint_loads`; the frame and whatever moves
+    with it (translating only) through their constant Jacobians.  Agrees with
+    Drake's queries to rounding (tests/walking/test_joint_loads.py)."""
+
+    def __init__(self, walker, ctx, model, ne, probe):
+        from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
+
+        plant = walker.plant
+        self.model, self.ne, self.nq = model, ne, plant.num_positions()
+        self.g = model.gravity_m_s2
+        col = {n: k for k, n in enumerate(model.body_names)}
+        self.shank = {leg: col[f"{leg}_shank_LKM"] for leg in walker.machine.legs}
+        #: Each shank origin's (constant) y in W [m]: the legs' planes.
+        self.shank_y_m = {leg: float(plant.EvalBodyPoseInWorld(
+            ctx, walker.machine.body(f"{leg}_shank_LKM")).translation()[1])
+            for leg in walker.machine.legs}
+        self.p_L9 = {"M": probe.p_L9M, "sole": probe.p_L9So}
+        moving = set(model.body_port_index)
+        W, q0 = plant.world_frame(), plant.GetPositions(ctx)
+        self.q0 = q0.copy()
+        #: Bodies outside the 17 (the frame and what it carries): mass [kg],
+        #: CoM Jacobian (3, nv), CoM position at q0 [m]; they only translate.
+        self.others = []
+        for i in range(1, plant.num_bodies()):
+            body = plant.get_body(BodyIndex(i))
+            if i in moving:
+                continue
+            M = body.CalcSpatialInertiaInBodyFrame(ctx)
+            if M.get_mass() == 0.0:
+                continue
+            com = np.asarray(M.get_com()).reshape(3, 1)
+            Jw = plant.CalcJacobianAngularVelocity(ctx, JacobianWrtVariable.kV,
+                                                   body.body_frame(), W, W)
+            if np.max(np.abs(Jw)) > 0.0:
+                raise ValueError(f"body {body.name()}: rotates; the energy read-out "
+                                 "assumes every body but the 17 only translates")
+            Jv = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV,
+                                                        body.body_frame(), com, W, W)
+            p0 = plant.CalcPointsPositions(ctx, body.body_frame(), com, W)[:, 0]
+            self.others.append((M.get_mass(), Jv, p0))
+        self.I_y = ne.I_cm_y_kg_m2
+
+    def _tree(self, q: np.ndarray, v: np.ndarray) -> dict:
+        from exodrake.walking.joint_loads import tree_kinematics
+
+        return tree_kinematics(self.model, q, v, np.zeros_like(v), self.ne.frame_q_index)
+
+    def tree(self, x: np.ndarray) -> dict:
+        """The tree's kinematics (:func:`exodrake.walking.joint_loads.tree_kinematics`,
+        with origins and velocities) at the states x = [q; v] (n, nx)."""
+        return self._tree(x[:, :self.nq], x[:, self.nq:])
+
+    def points(self, q: np.ndarray, v: np.ndarray, k: dict | None = None) -> dict:
+        """(leg, "M" | "sole") -> (p_WP (n, 3) [m], v_WP (n, 3) [m/s], p_L9P in W
+        (n, 3) [m], w_WL9 (n, 3) [rad/s]) at states (q, v) (n, nq / nv); ``k``
+        their :meth:`tree`, if already computed."""
+        k = self._tree(q, v) if k is None else k
+        out = {}
+        for leg, b in self.shank.items():
+            c, s_, w = k["cos"][b], k["sin"][b], k["w"][b]
+            for name, p in self.p_L9.items():
+                r = np.zeros((q.shape[0], 3))
+                r[:, 0], r[:, 1], r[:, 2] = c * p[0] + s_ * p[2], p[1], -s_ * p[0] + c * p[2]
+                pos, vel, omega = r.copy(), np.zeros_like(r), np.zeros_like(r)
+                pos[:, 0] += k["ox"][b]
+                pos[:, 1] += self.shank_y_m[leg]
+                pos[:, 2] += k["oz"][b]
+                vel[:, 0] = k["vx"][b] + w * r[:, 2]
+                vel[:, 2] = k["vz"][b] - w * r[:, 0]
+                omega[:, 1] = w
+                out[(leg, name)] = (pos, vel, r, omega)
+        return out
+
+    def slip_speeds_m_s(self, k: dict, leg: str, p_W: np.ndarray) -> np.ndarray:
+        """Horizontal speed [m/s] of the shank points at ``p_W`` (m, 3) [m] in W,
+        at the m states of :meth:`tree` ``k``: |(v_x, v_y)| of
+        v_WL9o + w x (p - p_WL9o) (v_y = 0: the machine moves in the x-z plane)."""
+        b = self.shank[leg]
+        return np.abs(k["vx"][b] + k["w"][b] * (p_W[:, 2] - k["oz"][b]))
+
+    def energies_J(self, q: np.ndarray, v: np.ndarray, k: dict | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """(kinetic, gravitational potential with z = 0 at the ground) [J] at
+        states (q, v): sum of 1/2 m |v_Bcm|^2 + 1/2 I_y w^2 and m g z_Bcm; ``k``
+        their :meth:`tree`, if already computed."""
+        k = self._tree(q, v) if k is None else k
+        com = self.model.p_BoBcm_B_m
+        rcx = k["cos"] * com[:, 0:1] + k["sin"] * com[:, 2:3]
+        rcz = -k["sin"] * com[:, 0:1] + k["cos"] * com[:, 2:3]
+        w = k["w"]
+        vcx, vcz = k["vx"] + w * rcz, k["vz"] - w * rcx
+        m = self.model.mass_kg[:, None]
+        ke = np.sum(0.5 * m * (vcx ** 2 + vcz ** 2) + 0.5 * self.I_y[:, None] * w ** 2, axis=0)
+        pe = np.sum(m * self.g * (k["oz"] + rcz), axis=0)
+        for mass, Jv, p0 in self.others:
+            vel = v @ Jv.T
+            ke = ke + 0.5 * mass * np.sum(vel ** 2, axis=1)
+            pe = pe + mass * self.g * (p0[2] + (q - self.q0) @ Jv[2])
+        return ke, pe
