@@ -175,50 +175,17 @@ def simulate_feedforward(model: DynamicsModel, context, profile: CrankProfile,
     ``pd_gains`` adds Drake's PD actuator control (PdControllerGains) on the crank
     towards the prescribed phi, phi'.  ``on_progress(t_s)`` is called about every
     0.5 s of simulated time."""
-    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-    from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
     from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder, EventStatus
-    from pydrake.systems.primitives import TrajectorySource
-    from pydrake.trajectories import PiecewisePolynomial
-
-    from exodrake.model.plant import add_machine
+    from pydrake.systems.framework import EventStatus
 
     dt = float(time_step_s)
     n_steps = int(round(duration_s / dt))
     mid = profile.at((np.arange(n_steps) + 0.5) * dt)
     result = inverse_dynamics(model, context, mid)
 
-    builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=dt, discrete_contact_approximation="sap"), builder)
-    machine = add_machine(plant, model.geometry, closure="ball", scene_graph=scene_graph,
-                          finalize=False)
     kp, kd = (float(g) for g in pd_gains)
-    if kp > 0.0 or kd > 0.0:
-        # (GetJointActuatorIndices is empty before Finalize: go by the joint.)
-        for i in range(plant.num_actuators()):
-            actuator = plant.get_joint_actuator(JointActuatorIndex(i))
-            if actuator.joint().name() == "shaft_A":
-                actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
-    plant.Finalize()
-    # Zero-order hold: the value for step n (u at t_n + dt/2) held over
-    # [t_n - dt/2, t_n + dt/2), so rounding of the step times cannot pick a neighbour.
-    breaks = (np.arange(n_steps + 1) - 0.5) * dt
-    breaks[0] = -dt  # PiecewisePolynomial needs t = 0 strictly inside
-    torque = np.append(result.crank_torque_Nm, result.crank_torque_Nm[-1])[None, :]
-    source = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, torque)))
-    builder.Connect(source.get_output_port(), plant.get_actuation_input_port())
-    if kp > 0.0 or kd > 0.0:
-        fine = np.linspace(-dt, duration_s + dt, n_steps * 4 + 9)
-        ref = profile.at(fine)
-        desired = builder.AddSystem(TrajectorySource(PiecewisePolynomial.CubicHermite(
-            fine, np.vstack([ref.crank_angle_rad, ref.crank_speed_rad_s]),
-            np.vstack([ref.crank_speed_rad_s, ref.crank_accel_rad_s2]))))
-        builder.Connect(desired.get_output_port(),
-                        plant.get_desired_state_input_port(machine.model_instance))
-    diagram = builder.Build()
-
+    diagram, plant, machine = _feedforward_diagram(model, profile, result.crank_torque_Nm,
+                                                   dt, n_steps, duration_s, kp, kd)
     root = diagram.CreateDefaultContext()
     plant_ctx = plant.GetMyMutableContextFromRoot(root)
     segments_on_bodies = _extra_masses_of(model, context)
@@ -260,6 +227,60 @@ def simulate_feedforward(model: DynamicsModel, context, profile: CrankProfile,
     simulator.Initialize()
     simulator.AdvanceTo(n_steps * dt)
 
+    return _compare_simulation(records, result, profile, tree, dt, n_steps, compare_after_s,
+                               kp, kd)
+
+
+def _feedforward_diagram(model: DynamicsModel, profile: CrankProfile, torque_Nm: np.ndarray,
+                         dt: float, n_steps: int, duration_s: float, kp: float, kd: float):
+    """The discrete (SAP) plant of the machine with ball closures, the crank
+    torque ``torque_Nm`` (one value per step, at its midpoint) held over each
+    step, and, if ``kp`` or ``kd`` > 0, Drake's PD control of the crank towards
+    the prescribed motion: (diagram, plant, machine)."""
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from exodrake.model.plant import add_machine
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=dt, discrete_contact_approximation="sap"), builder)
+    machine = add_machine(plant, model.geometry, closure="ball", scene_graph=scene_graph,
+                          finalize=False)
+    if kp > 0.0 or kd > 0.0:
+        # (GetJointActuatorIndices is empty before Finalize: go by the joint.)
+        for i in range(plant.num_actuators()):
+            actuator = plant.get_joint_actuator(JointActuatorIndex(i))
+            if actuator.joint().name() == "shaft_A":
+                actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
+    plant.Finalize()
+    # Zero-order hold: the value for step n (u at t_n + dt/2) held over
+    # [t_n - dt/2, t_n + dt/2), so rounding of the step times cannot pick a neighbour.
+    breaks = (np.arange(n_steps + 1) - 0.5) * dt
+    breaks[0] = -dt  # PiecewisePolynomial needs t = 0 strictly inside
+    torque = np.append(torque_Nm, torque_Nm[-1])[None, :]
+    source = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, torque)))
+    builder.Connect(source.get_output_port(), plant.get_actuation_input_port())
+    if kp > 0.0 or kd > 0.0:
+        fine = np.linspace(-dt, duration_s + dt, n_steps * 4 + 9)
+        ref = profile.at(fine)
+        desired = builder.AddSystem(TrajectorySource(PiecewisePolynomial.CubicHermite(
+            fine, np.vstack([ref.crank_angle_rad, ref.crank_speed_rad_s]),
+            np.vstack([ref.crank_speed_rad_s, ref.crank_accel_rad_s2]))))
+        builder.Connect(desired.get_output_port(),
+                        plant.get_desired_state_input_port(machine.model_instance))
+    diagram = builder.Build()
+    return diagram, plant, machine
+
+
+def _compare_simulation(records: list, result, profile: CrankProfile, tree: list, dt: float,
+                        n_steps: int, compare_after_s: float, kp: float,
+                        kd: float) -> SimulationCheck:
+    """The simulation's monitor records (step, crank angle, rate, tree-joint
+    forces in the distal frame, loop gap) against the inverse dynamics."""
     steps = np.array([r[0] for r in records])
     ref = profile.at(steps * dt)
     e_angle = ref.crank_angle_rad - np.array([r[1] for r in records])

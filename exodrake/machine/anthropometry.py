@@ -19,7 +19,7 @@ shank
     0.039 H above the sole; here it ends at the foot point M, which
     :func:`~exodrake.machine.mass_properties.sole_pose` puts on the sole plate's top
     face.  The exoskeleton has no ankle joint, so the segment is stretched over
-    the ankle height (the issue asks for the exoskeleton's joint distances).  The
+    the ankle height (the model needs the exoskeleton's joint distances).  The
     geometry synthesis instead aims at |LM| = 0.435 m = 0.249 H for H = 1.75 m,
     close to Winter's knee-ankle 0.246 H, i.e. it reads M as the ankle; the
     fit check (:func:`fit_warnings`) follows that reading.  The two readings

@@ -6,7 +6,6 @@ plots the stages wrote."""
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 from exodrake.results.limits import Limits

@@ -86,10 +86,7 @@ def _fastest(fn, repeats=REPEATS) -> float:
 def benchmark_dynamics(*, geometry: str | Path = REFERENCE_GEOMETRY_FILE,
                        samples: int = 360) -> dict:
     """The measurements of ``bench dynamics`` (module docstring) as a dict; times [s]."""
-    from pydrake.multibody.tree import MultibodyForces
-
     from exodrake.dynamics import inverse_dynamics as dyn
-    from exodrake.dynamics import newton_euler as ne
     from exodrake.machine.anthropometry import (PatientConfig, human_segments,
                                                 human_segments_per_kg)
 
@@ -102,17 +99,6 @@ def benchmark_dynamics(*, geometry: str | Path = REFERENCE_GEOMETRY_FILE,
     profile = dyn.CrankProfile(4.0, 0.0)
     motion = profile.at(profile.sample_times(1, samples)[0])
     loop = dyn.solve_loop_motion(model, ctx, motion)  # states for the bare calls
-    x = np.concatenate([loop.q, loop.v], axis=1)
-    no_forces = MultibodyForces(plant)
-
-    def bare_id_with_state():
-        for i in range(samples):
-            plant.SetPositionsAndVelocities(ctx, x[i])
-            plant.CalcInverseDynamics(ctx, loop.vdot[i], no_forces)
-
-    def bare_id_cached():
-        for i in range(samples):
-            plant.CalcInverseDynamics(ctx, loop.vdot[i], no_forces)
 
     def full_solve():
         dyn.inverse_dynamics(model, ctx, motion)
@@ -123,32 +109,19 @@ def benchmark_dynamics(*, geometry: str | Path = REFERENCE_GEOMETRY_FILE,
     def forces_given_kinematics():
         dyn.inverse_dynamics(model, ctx, motion, loop=loop)
 
-    ne_mass = ne.machine_mass_properties(leg, patient)
-
-    def batch_newton_euler():
-        ne.dyad_inverse_dynamics(leg, ne_mass, motion.crank_angle_rad,
-                                 motion.crank_speed_rad_s, motion.crank_accel_rad_s2)
-
-    def dense_newton_euler():
-        ne.planar_inverse_dynamics(leg, ne_mass, motion.crank_angle_rad,
-                                   motion.crank_speed_rad_s, motion.crank_accel_rad_s2)
-
     masses = np.linspace(30.0, 200.0, SWEEP_MASSES)
 
     def sweep():
         dyn.mass_sweep(model, per_kg, motion, masses)
 
-    t_id = _fastest(bare_id_with_state) / samples
-    plant.SetPositionsAndVelocities(ctx, x[0])
-    t_id_cached = _fastest(bare_id_cached) / samples
+    t_id, t_id_cached = _bare_inverse_dynamics_s(plant, ctx, loop, samples)
     t_full = _fastest(full_solve)
     t_kin = _fastest(kinematics_only)
     # Timed on its own, not as t_full - t_kin: a difference of two noisy minima can
     # come out negative on a busy machine.
     t_forces = _fastest(forces_given_kinematics)
     t_sweep = _fastest(sweep)
-    t_batch = _fastest(batch_newton_euler)
-    t_dense = _fastest(dense_newton_euler)
+    t_batch, t_dense = _newton_euler_s(leg, patient, motion)
     peak_rss_mb = engine.peak_rss_mb()
     id_ratio = t_full / samples / t_id
     sweep_ratio = t_sweep / t_full
@@ -179,6 +152,46 @@ def benchmark_dynamics(*, geometry: str | Path = REFERENCE_GEOMETRY_FILE,
         "single_solve_s": t_full,
         "geometry_file": str(geometry),
     }
+
+
+def _bare_inverse_dynamics_s(plant, ctx, loop, samples: int) -> tuple[float, float]:
+    """The fastest time [s] of one bare ``CalcInverseDynamics`` per sample: with
+    the state set before each call, and with the state left cached."""
+    from pydrake.multibody.tree import MultibodyForces
+
+    x = np.concatenate([loop.q, loop.v], axis=1)
+    no_forces = MultibodyForces(plant)
+
+    def with_state():
+        for i in range(samples):
+            plant.SetPositionsAndVelocities(ctx, x[i])
+            plant.CalcInverseDynamics(ctx, loop.vdot[i], no_forces)
+
+    def cached():
+        for i in range(samples):
+            plant.CalcInverseDynamics(ctx, loop.vdot[i], no_forces)
+
+    t_id = _fastest(with_state) / samples
+    plant.SetPositionsAndVelocities(ctx, x[0])
+    return t_id, _fastest(cached) / samples
+
+
+def _newton_euler_s(leg, patient, motion) -> tuple[float, float]:
+    """The fastest time [s] of the planar Newton-Euler route over ``motion``:
+    batched dyad by dyad, and as one dense system per sample."""
+    from exodrake.dynamics import newton_euler as ne
+
+    ne_mass = ne.machine_mass_properties(leg, patient)
+
+    def batch():
+        ne.dyad_inverse_dynamics(leg, ne_mass, motion.crank_angle_rad,
+                                 motion.crank_speed_rad_s, motion.crank_accel_rad_s2)
+
+    def dense():
+        ne.planar_inverse_dynamics(leg, ne_mass, motion.crank_angle_rad,
+                                   motion.crank_speed_rad_s, motion.crank_accel_rad_s2)
+
+    return _fastest(batch), _fastest(dense)
 
 
 def format_report(r: dict) -> str:

@@ -247,7 +247,7 @@ def run(*, patient_mass_kg: float = math.nan, patient_height_m: float = 1.75,
     loop = dyn.solve_loop_motion(model, ctx_patient, motion)
     result = dyn.inverse_dynamics(model, ctx_patient, motion, loop)
     sizing = motor_sizing(result, steady_start, scenario.cycles, scenario.gear_ratio,
-                              scenario.efficiency)
+                          scenario.efficiency)
 
     checks = {
         "loop_closure_gap_m": _check(
@@ -257,11 +257,32 @@ def run(*, patient_mass_kg: float = math.nan, patient_height_m: float = 1.75,
             result.solve_residual_rel, TOLERANCES["linear_solve_residual"],
             "max |[B Jc^T][u; lambda] - (M vdot + C - tau_g)| / max |rhs| [-]"),
     }
+    # The independent routes: energy, Newton-Euler, mass linearity, Drake's port
+    # and a forward simulation.
+    checks.update(_energy_and_newton_euler_checks(model, ctx_patient, profile, result, leg,
+                                                  patient, motion, say))
+    checks.update(_mass_checks(model, leg, patient, per_kg, motion, loop, result, say))
+    checks.update(_drake_checks(model, ctx_patient, loop, result, scenario, profile, times,
+                                say))
 
+    summary = _summary(scenario, leg, geometry_file, result, sizing, checks, segments,
+                       fit_warnings(patient, leg), steady_start, profile)
+    say("writing outputs")
+    _write_outputs(out_dir, result, summary, stage_scenario, scenario, patient, leg,
+                   geometry_file, as_built)
+    say(f"done in {time.perf_counter() - clock:.1f} s")
+    return DynamicsRunResult(scenario, result, sizing, checks, summary, Path(out_dir))
+
+
+def _energy_and_newton_euler_checks(model, ctx_patient, profile, result, leg, patient,
+                                    motion, say) -> dict:
+    """The power balance (u phi' against Drake's energies) and the independent
+    planar Newton-Euler route (closed-form kinematics, no Drake)."""
+    out = {}
     # Power balance: u phi' against a finite difference of Drake's energies.
     say("power balance (6th-order central difference of Drake's KE + PE)")
     pb = dyn_checks.power_balance(model, ctx_patient, profile, result)
-    checks["power_balance"] = _check(
+    out["power_balance"] = _check(
         pb.relative_residual, TOLERANCES["power_balance"],
         f"max |u phi' - d/dt(KE + PE)| = {pb.max_residual_W:.3e} W over peak |u phi'| = "
         f"{pb.peak_power_W:.4g} W; derivative of Drake's CalcKineticEnergy + "
@@ -275,15 +296,21 @@ def run(*, patient_mass_kg: float = math.nan, patient_height_m: float = 1.75,
     ne_as_result = dataclasses.replace(result, crank_torque_Nm=ne.crank_torque_Nm,
                                        joint_force_W_N=ne.joint_force_W_N)
     ne_diff = dyn.max_relative_difference(result, ne_as_result)
-    checks["newton_euler_torque"] = _check(
+    out["newton_euler_torque"] = _check(
         ne_diff["crank_torque"], TOLERANCES["newton_euler_torque"],
         "max |u_Drake - u_NE| / peak |u_NE|; NE: exodrake.dynamics.newton_euler (closed-form "
         "kinematics, 51 x 51 planar system per sample)")
-    checks["newton_euler_joint_forces"] = _check(
+    out["newton_euler_joint_forces"] = _check(
         ne_diff["joints"], TOLERANCES["newton_euler_joint_forces"],
         f"worst joint ({ne_diff['worst_joint']}) of max |F_Drake - F_NE| / peak |F_NE|, "
         "all 25 joints, world x and z")
+    return out
 
+
+def _mass_checks(model, leg, patient, per_kg, motion, loop, result, say) -> dict:
+    """Mass linearity: the direct solve against the straight line through two
+    others, and against the two-solve sweep."""
+    out = {}
     # Mass linearity: affine in mass (direct solves), and the two-solve sweep.
     say("mass linearity (direct solves at 30 and 200 kg, and the two-solve sweep)")
     ends = [dyn.inverse_dynamics(model, dyn.mass_context(
@@ -292,24 +319,30 @@ def run(*, patient_mass_kg: float = math.nan, patient_height_m: float = 1.75,
     m0, m1 = LINEARITY_MASSES_KG
     w = (patient.patient_mass_kg - m0) / (m1 - m0)
     interpolated = dyn.combine_affine(ends[0], ends[1], w)
-    checks["mass_affine"] = _check(
+    out["mass_affine"] = _check(
         _max_rel(interpolated, result), TOLERANCES["mass_affine"],
         f"direct solve at {patient.patient_mass_kg:g} kg against the straight line through "
         f"direct solves at {m0:g} and {m1:g} kg; worst of torque, lambda, every joint force")
     (swept,) = dyn.mass_sweep(model, per_kg, motion, [patient.patient_mass_kg])
-    checks["mass_sweep_vs_direct"] = _check(
+    out["mass_sweep_vs_direct"] = _check(
         _max_rel(swept, result), TOLERANCES["mass_sweep_vs_direct"],
         "r_exo + m (r_1kg - r_exo) against the direct solve; worst of torque, lambda, "
         "every joint force")
+    return out
 
+
+def _drake_checks(model, ctx_patient, loop, result, scenario, profile, times, say) -> dict:
+    """Drake's reaction-forces port on the tree plant, and the forward
+    simulation with the torque fed forward."""
+    out = {}
     # Drake's own reaction-forces port on the tree plant.
     say("Drake reaction-forces port on the tree plant")
     port = dyn_checks.reaction_port_check(model, ctx_patient, loop, result)
-    checks["reaction_port_forward_dynamics"] = _check(
+    out["reaction_port_forward_dynamics"] = _check(
         port.forward_dynamics_residual, TOLERANCES["reaction_port_forward_dynamics"],
         "tree plant with u as actuation and the loop forces as applied spatial forces: "
         "max |vdot_forward_dynamics - vdot| / max |vdot|")
-    checks["reaction_port_joint_forces"] = _check(
+    out["reaction_port_joint_forces"] = _check(
         port.max_relative_difference, TOLERANCES["reaction_port_joint_forces"],
         f"worst tree joint ({port.worst_joint}) of max |F_port - F| / peak |F|")
 
@@ -324,24 +357,26 @@ def run(*, patient_mass_kg: float = math.nan, patient_height_m: float = 1.75,
         on_progress=lambda t: say(f"  simulated {t:.1f} of {sim_s:.2f} s"))
     sim_where = (f"SAP, dt = {sim.time_step_s:g} s, {sim.duration_s:.3f} s simulated, "
                  f"PD kp = {sim.pd_gains[0]:g} N m/rad, kd = {sim.pd_gains[1]:g} N m s/rad")
-    checks["simulation_joint_forces"] = _check(
+    out["simulation_joint_forces"] = _check(
         sim.max_joint_force_error_rel, TOLERANCES["simulation_joint_forces"],
         f"worst tree joint ({sim.worst_joint}) of max |F_port - F| / peak |F| after "
         f"t = {sim.compare_after_s:g} s, distal link frame; {sim_where}")
-    checks["simulation_crank_angle_rad"] = _check(
+    out["simulation_crank_angle_rad"] = _check(
         sim.max_crank_angle_error_rad, TOLERANCES["simulation_crank_angle_rad"],
         f"max |phi_sim - phi| [rad]; {sim_where}")
-    checks["simulation_crank_speed"] = _check(
+    out["simulation_crank_speed"] = _check(
         sim.max_crank_speed_error_rel, TOLERANCES["simulation_crank_speed"],
         "max |phi'_sim - phi'| / steady speed; largest ball-constraint gap "
         f"{sim.max_loop_gap_m:.2e} m")
-    checks["simulation_pd_torque"] = _check(
+    out["simulation_pd_torque"] = _check(
         sim.max_pd_torque_rel, TOLERANCES["simulation_pd_torque"],
         "max |kp e + kd e'| / peak |u|: the feedback is light beside the feedforward torque")
+    return out
 
-    summary = _summary(scenario, leg, geometry_file, result, sizing, checks, segments,
-                       fit_warnings(patient, leg), steady_start, profile)
-    say("writing outputs")
+
+def _write_outputs(out_dir, result, summary, stage_scenario, scenario, patient, leg,
+                   geometry_file, as_built) -> None:
+    """Every output file, all or none (a temporary folder renamed into place)."""
     with atomic_output_dir(out_dir) as tmp:
         write_csv(tmp / "dynamics.csv", dynamics_table(result))
         write_json(tmp / "summary.json", summary)
@@ -360,8 +395,6 @@ def run(*, patient_mass_kg: float = math.nan, patient_height_m: float = 1.75,
         (tmp / "geometry.yaml").write_text(geometry_to_yaml(
             leg, f"Geometry used by `exodrake dynamics`, resolved from {geometry_file}\n"
                  f"(sha256 {summary['provenance']['geometry_sha256']}){as_built}."))
-    say(f"done in {time.perf_counter() - clock:.1f} s")
-    return DynamicsRunResult(scenario, result, sizing, checks, summary, Path(out_dir))
 
 
 def _write_yaml(path: Path, obj, header: str) -> None:

@@ -169,38 +169,8 @@ def run(*, config: ReportConfig, out_dir: str | Path, progress_stream=None,
         (tmp / "scenario.yaml").write_text(dump_scenario(config), encoding="utf-8")
         # The stages read the geometry from a file: a toleranced one is written.
         stage_config = with_stage_geometry(config, geometry, tmp)
-        # Stage 2 needs nothing of stages 1 and 3: with two processes it starts
-        # in the second one now and is collected after stage 3.
-        beside = None
-        if stage_processes > 1:
-            beside = stages.StageInSecondProcess(stages.run_dynamics_stage, stage_config,
-                                                 tmp / "dynamics", scenario=config)
-        try:
-            # Stage 1: kinematics, frame fixed.
-            steps.start("kinematics (frame fixed)")
-            kin = stages.run_kinematics_stage(stage_config, tmp / "kinematics")
-            steps.done()
-
-            # Stage 2: inverse dynamics, frame fixed (here, unless in the second process).
-            if beside is None:
-                steps.start("dynamics (frame fixed)")
-                dyn = stages.run_dynamics_stage(stage_config, tmp / "dynamics", scenario=config)
-                steps.done(dyn.status)
-
-            # Stage 3: walking on the floor.
-            walk = StageResult("not run: --no-walk", None, None)
-            if config.walk:
-                steps.start(f"walking ({config.walk_steps} steps)")
-                walk = stages.run_walk_stage(stage_config, tmp / "walk")
-                steps.done(walk.status)
-
-            if beside is not None:
-                steps.start("dynamics (frame fixed), from the second process")
-                dyn = beside.result()
-                steps.done(dyn.status)
-        finally:
-            if beside is not None:
-                beside.close()
+        kin, dyn, walk = _run_frame_fixed_and_walk(stage_config, config, tmp, steps,
+                                                   stage_processes)
 
         # Stage 3b: foreseeable misuse.
         hazards = {}
@@ -214,24 +184,73 @@ def run(*, config: ReportConfig, out_dir: str | Path, progress_stream=None,
 
         # Stage 4: figures, checks, limits, the uncertainty envelope, and the pages.
         steps.start("report")
-        summary, data = build_report(config=config, geometry=geometry, limits=limits,
-                                     kin=kin, dyn=dyn, walk=walk, warnings=warnings,
-                                     command=command_line(config, out_dir), hazards=hazards)
-        data.paper_size = html.PAPER_SIZES[paper]
-        if envelope is not None:
-            add_envelope(summary, data, envelope, limits, tmp)
-        stages.move_up(tmp)
-        data.files = stages.listing(tmp)
-        if pdf:
-            data.files.insert(1, ("report.pdf", stages.LISTED["report.pdf"]))
-        write_json(tmp / "summary.json", summary)
-        (tmp / "index.html").write_text(html.render_report(data), encoding="utf-8")
-        if pdf:
-            try:
-                pdf_printer.print_to_pdf(tmp / "index.html", tmp / "report.pdf", chromium)
-            except (RuntimeError, OSError, subprocess.SubprocessError) as e:
-                raise StageFailed(f"--pdf: {e}") from e
+        summary = _write_report(tmp, out_dir, config, geometry, limits, kin, dyn, walk,
+                                warnings, hazards, envelope, paper, pdf, chromium)
         steps.done(f"wrote {out_dir}")
+    return summary
+
+
+def _run_frame_fixed_and_walk(stage_config: ReportConfig, config: ReportConfig, tmp: Path,
+                              steps: Steps, stage_processes: int):
+    """Stages 1-3 (kinematics, dynamics, walk) into ``tmp``: their results."""
+    # Stage 2 needs nothing of stages 1 and 3: with two processes it starts
+    # in the second one now and is collected after stage 3.
+    beside = None
+    if stage_processes > 1:
+        beside = stages.StageInSecondProcess(stages.run_dynamics_stage, stage_config,
+                                             tmp / "dynamics", scenario=config)
+    try:
+        # Stage 1: kinematics, frame fixed.
+        steps.start("kinematics (frame fixed)")
+        kin = stages.run_kinematics_stage(stage_config, tmp / "kinematics")
+        steps.done()
+
+        # Stage 2: inverse dynamics, frame fixed (here, unless in the second process).
+        if beside is None:
+            steps.start("dynamics (frame fixed)")
+            dyn = stages.run_dynamics_stage(stage_config, tmp / "dynamics", scenario=config)
+            steps.done(dyn.status)
+
+        # Stage 3: walking on the floor.
+        walk = StageResult("not run: --no-walk", None, None)
+        if config.walk:
+            steps.start(f"walking ({config.walk_steps} steps)")
+            walk = stages.run_walk_stage(stage_config, tmp / "walk")
+            steps.done(walk.status)
+
+        if beside is not None:
+            steps.start("dynamics (frame fixed), from the second process")
+            dyn = beside.result()
+            steps.done(dyn.status)
+    finally:
+        if beside is not None:
+            beside.close()
+    return kin, dyn, walk
+
+
+def _write_report(tmp: Path, out_dir: Path, config: ReportConfig, geometry, limits, kin, dyn,
+                  walk, warnings, hazards, envelope, paper: str, pdf: bool, chromium) -> dict:
+    """Stage 4 into ``tmp``: the figures, checks, limits, the uncertainty envelope
+    and the pages (and the PDF); the report summary."""
+    from exodrake.interop import pdf as pdf_printer
+
+    summary, data = build_report(config=config, geometry=geometry, limits=limits,
+                                 kin=kin, dyn=dyn, walk=walk, warnings=warnings,
+                                 command=command_line(config, out_dir), hazards=hazards)
+    data.paper_size = html.PAPER_SIZES[paper]
+    if envelope is not None:
+        add_envelope(summary, data, envelope, limits, tmp)
+    stages.move_up(tmp)
+    data.files = stages.listing(tmp)
+    if pdf:
+        data.files.insert(1, ("report.pdf", stages.LISTED["report.pdf"]))
+    write_json(tmp / "summary.json", summary)
+    (tmp / "index.html").write_text(html.render_report(data), encoding="utf-8")
+    if pdf:
+        try:
+            pdf_printer.print_to_pdf(tmp / "index.html", tmp / "report.pdf", chromium)
+        except (RuntimeError, OSError, subprocess.SubprocessError) as e:
+            raise StageFailed(f"--pdf: {e}") from e
     return summary
 
 

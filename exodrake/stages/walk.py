@@ -198,21 +198,15 @@ def run(*, patient: PatientConfig, geometry: str | Path = REFERENCE_GEOMETRY_FIL
 
     Returns the summary, as written to ``summary.json`` (plus, under the key
     ``"timing"``, what ``timing.json`` holds, and under ``"frame_fixed_targets"``
-    the geometry's design targets judged, :func:`exodrake.stages.kinematics.design_targets`).  Raises :class:`UsageError` on bad
-    input and :class:`exodrake.walking.simulation.WalkDiverged` if the run diverges;
+    the geometry's design targets judged,
+    :func:`exodrake.stages.kinematics.design_targets`).  Raises
+    :class:`UsageError` on bad input and :class:`exodrake.walking.simulation.WalkDiverged` if the run diverges;
     nothing is written then.
     """
     if hazard and hazard not in HAZARDS:
         raise UsageError(f"--hazard = {hazard!r}: allowed are {', '.join(HAZARD_NAMES)}")
     rated_patient = patient
-    if hazard and HAZARDS[hazard].kind == "overweight":
-        patient = dataclasses.replace(
-            patient, patient_mass_kg=OVERWEIGHT_FACTOR * patient.patient_mass_kg)
-        try:
-            validate_patient(patient)
-        except UsageError as e:
-            raise UsageError(f"--hazard {hazard} with --patient-mass "
-                             f"{rated_patient.patient_mass_kg:g}: {e}") from None
+    patient = _hazard_patient(hazard, patient)
     config = make_config(patient, steps=steps, duration_s=duration_s,
                          body_weight_support_percent=body_weight_support_percent, mu=mu,
                          mu_static=mu_static, crank_speed_rad_s=crank_speed_rad_s,
@@ -228,22 +222,65 @@ def run(*, patient: PatientConfig, geometry: str | Path = REFERENCE_GEOMETRY_FIL
     expected_advance_m = 2.0 * kin.step_length_m
 
     config = dataclasses.replace(config, hazard=hazard)
-    stopped = None
-    try:
-        result = simulate_walk(leg, config, progress=progress,
-                               expected_advance_per_rev_m=expected_advance_m,
-                               gap_limit_m=HAZARD_GAP_LIMIT_M if hazard else None)
-    except WalkDiverged as e:
-        if not hazard or e.result is None:
-            raise
-        result, stopped = e.result, (e.time_s, e.cause)
-
+    result, stopped = _simulate(leg, config, progress, expected_advance_m)
     summary = walk_summary(result, config, kin.step_length_m, kin.step_height_m,
                            kin.ground_stroke_m)
     summary["bearings"] = bearing_summary(result, config, limits, pin_relative_angles(leg),
                                           summary["peak_joint_forces"])
-    if quasi_static_check is None:
-        quasi_static_check = not hazard
+    _finish_summary(summary, leg, config, result, limits, geometry_file, hazard, stopped,
+                    rated_patient, not hazard if quasi_static_check is None
+                    else quasi_static_check)
+    timing = _timing(result)
+    _write_outputs(out_dir, result, summary, timing, leg, config, as_built, animation,
+                   scenario)
+    return {**summary, "timing": timing, "frame_fixed_targets": _frame_fixed_targets(leg, config)}
+
+
+def _simulate(leg, config, progress, expected_advance_m: float):
+    """The walk's result, and (time [s], cause) where a hazard's run stopped
+    (None if it ran to its end).  A nominal walk that diverges raises."""
+    try:
+        return simulate_walk(leg, config, progress=progress,
+                             expected_advance_per_rev_m=expected_advance_m,
+                             gap_limit_m=HAZARD_GAP_LIMIT_M if config.hazard else None), None
+    except WalkDiverged as e:
+        if not config.hazard or e.result is None:
+            raise
+        return e.result, (e.time_s, e.cause)
+
+
+def _frame_fixed_targets(leg, config) -> list:
+    """The geometry's frame-fixed design targets, for the command's print: they
+    describe the geometry, not the walk, so summary.json leaves them to the
+    kinematics stage."""
+    from exodrake.stages.kinematics import SUMMARY_SAMPLES, design_targets
+
+    _, targets = design_targets(leg, solve_leg(leg, crank_samples(SUMMARY_SAMPLES),
+                                               config.crank_speed_rad_s, 0.0),
+                                config.crank_speed_rad_s)
+    return targets
+
+
+def _hazard_patient(hazard: str, patient: PatientConfig) -> PatientConfig:
+    """The patient a hazard walks: the overweight hazard's heavier patient
+    (validated like any other), else the patient as given."""
+    if not (hazard and HAZARDS[hazard].kind == "overweight"):
+        return patient
+    heavier = dataclasses.replace(
+        patient, patient_mass_kg=OVERWEIGHT_FACTOR * patient.patient_mass_kg)
+    try:
+        validate_patient(heavier)
+    except UsageError as e:
+        raise UsageError(f"--hazard {hazard} with --patient-mass "
+                         f"{patient.patient_mass_kg:g}: {e}") from None
+    return heavier
+
+
+def _finish_summary(summary: dict, leg, config, result: WalkResult, limits, geometry_file,
+                    hazard: str, stopped, rated_patient, quasi_static_check: bool) -> None:
+    """Add to the walk's summary what is not the walk's own figures: the
+    standing weight-balance check, the hazard's finding, the configuration and
+    the provenance."""
     if quasi_static_check:
         balance = stand_weight_balance(leg, config)
         summary["quasi_static_weight_balance"] = dataclasses.asdict(balance)
@@ -262,7 +299,11 @@ def run(*, patient: PatientConfig, geometry: str | Path = REFERENCE_GEOMETRY_FIL
         "exodrake_version": distribution_version("exodrake", "0+unknown"),
         "drake_version": distribution_version("drake"),
     }
-    timing = {
+
+
+def _timing(result: WalkResult) -> dict:
+    """The wall-clock figures of the run (timing.json, kept out of summary.json)."""
+    return {
         "real_time_factor": result.real_time_factor,
         "wall_time_s": result.wall_time_s,
         "simulated_time_s": float(result.time_s[-1]),
@@ -273,6 +314,10 @@ def run(*, patient: PatientConfig, geometry: str | Path = REFERENCE_GEOMETRY_FIL
                 "callbacks over the run's wall time (exodrake.walking.recorder)",
     }
 
+
+def _write_outputs(out_dir, result: WalkResult, summary: dict, timing: dict, leg, config,
+                   as_built: str, animation: bool, scenario) -> None:
+    """Every output file, all or none (a temporary folder renamed into place)."""
     from exodrake.reporting import plots
     with atomic_output_dir(out_dir) as tmp:
         write_csv(tmp / "walk.csv", walk_table(result))
@@ -298,15 +343,6 @@ def run(*, patient: PatientConfig, geometry: str | Path = REFERENCE_GEOMETRY_FIL
 
             (tmp / "scenario.yaml").write_text(dump_scenario(scenario, "walk"),
                                                encoding="utf-8")
-    # The geometry's frame-fixed design targets, for the command's print (they
-    # describe the geometry, not the walk, so summary.json leaves them to the
-    # kinematics stage).
-    from exodrake.stages.kinematics import SUMMARY_SAMPLES, design_targets
-
-    _, targets = design_targets(leg, solve_leg(leg, crank_samples(SUMMARY_SAMPLES),
-                                               config.crank_speed_rad_s, 0.0),
-                                config.crank_speed_rad_s)
-    return {**summary, "timing": timing, "frame_fixed_targets": targets}
 
 
 # ---------------------------------------------------------------------------

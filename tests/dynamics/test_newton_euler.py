@@ -8,7 +8,7 @@ import pytest
 from exodrake.dynamics import newton_euler as ne
 from exodrake.machine import topology
 from exodrake.machine.anthropometry import PatientConfig, human_segments
-from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, LegGeometry, load_geometry
+from exodrake.machine.geometry import LegGeometry, load_geometry
 from exodrake.machine.kinematics import crank_samples, solve_leg
 from exodrake.machine.mass_properties import (
     link_mass_properties, shaft_mass_properties, sole_mass_properties)

@@ -12,7 +12,7 @@ from pydrake.common.yaml import yaml_load_typed
 from exodrake.machine.anthropometry import (
     ANTHROPOMETRIC_TABLES, PatientConfig, exoskeleton_segment_lengths_m, fit_warnings,
     human_segments, human_segments_per_kg, validate_patient)
-from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, LegGeometry, load_geometry
+from exodrake.machine.geometry import LegGeometry, load_geometry
 from exodrake.machine.mass_properties import SOLE_THICKNESS_M
 from exodrake.outputs import UsageError
 from tests.helpers import handmade_geometry

@@ -23,8 +23,7 @@ import numpy as np
 import pytest
 
 from exodrake.machine.geometry import (
-    REFERENCE_GEOMETRY_FILE, Branches, GeometryError, LegGeometry, LinkLengths, LocalPoint,
-    Pivots, Point2, TernaryPoints, geometry_to_yaml, load_geometry, validate_geometry)
+    GeometryError, LegGeometry, Point2, geometry_to_yaml, load_geometry, validate_geometry)
 from exodrake.machine.kinematics import (
     AssemblyError, crank_samples, link_lengths_between, solve_dyad, solve_half_angle, solve_leg)
 from exodrake.machine.gait import gait_metrics

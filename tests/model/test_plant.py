@@ -3,7 +3,6 @@ geometry they were generated from, and Drake's own loop solve agrees with the
 closed form."""
 
 import logging
-import math
 import re
 
 import numpy as np
