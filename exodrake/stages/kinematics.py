@@ -154,13 +154,16 @@ def run(*, geometry: str | Path, samples: int, crank_speed_rad_s: float,
 def design_targets(geometry: LegGeometry, kin: LegKinematics, crank_speed_rad_s: float,
                    metrics=None) -> tuple[dict, list[dict]]:
     """The design targets' figures of ``kin`` (one revolution, evenly sampled) for
-    the model's rigid sole (its pitch from
-    :func:`exodrake.machine.mass_properties.sole_pose`), and every target of
+    the geometry's ankle (a rigid sole, its pitch from
+    :func:`exodrake.machine.mass_properties.sole_pose`, measured at its lowest
+    point; a sprung one at M), and every target of
     :data:`exodrake.machine.gait.FRAME_FIXED_TARGETS` judged on them."""
     metrics = gait_metrics(kin) if metrics is None else metrics
     _, sole_level_phi9_rad = sole_pose(geometry)
+    ankle = geometry.ankle
     design = frame_fixed_figures(kin, crank_speed_rad_s, SOLE_LENGTH_M, SOLE_THICKNESS_M,
-                                 sole_level_phi9_rad)
+                                 sole_level_phi9_rad, ankle.kind,
+                                 (ankle.lower_stop_rad, ankle.upper_stop_rad))
     return design, judge_targets({**dataclasses.asdict(metrics), **design})
 
 

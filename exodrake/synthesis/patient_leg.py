@@ -29,8 +29,8 @@ import numpy as np
 
 from exodrake.machine.gait import (frame_fixed_figures, gait_metrics, judge_targets,
                                    stance_indices, targets_for_advance)
-from exodrake.machine.geometry import (REFERENCE_GEOMETRY_FILE, LegGeometry, load_geometry,
-                                       validate_geometry)
+from exodrake.machine.geometry import (REFERENCE_GEOMETRY_FILE, Ankle, LegGeometry,
+                                       load_geometry, validate_geometry)
 from exodrake.machine.kinematics import crank_samples, solve_leg
 from exodrake.synthesis import polish as po
 from exodrake.synthesis.stride import Stride, patient_stride
@@ -58,9 +58,9 @@ PROBE_NFEV = 150
 LOAD_WEIGHTS = (1.0, 3.0)
 LOAD_NFEV = 60
 STEP_LOAD_WEIGHT = 0.3  # the probes' [-]
-#: The ankle's stops the figures judge when the geometry gives none [rad]: normal
-#: gait's range (Schwartz 2008 free speed mean -19.8 .. +11.8 deg), rounded outward.
-DEFAULT_ANKLE_STOPS_RAD = (-0.35, 0.21)
+#: The ankle's stops the figures judge when the geometry has no sprung ankle
+#: (a rigid geometry measured as if sprung) [rad]: the sprung ankle's defaults.
+DEFAULT_ANKLE_STOPS_RAD = (Ankle().lower_stop_rad, Ankle().upper_stop_rad)
 
 
 def scaled_reference(stride: Stride) -> LegGeometry:
@@ -100,9 +100,11 @@ def design_figures(g: LegGeometry, stride: Stride, ankle: str,
     kin = solve_leg(g, crank_samples(FIGURE_SAMPLES), CRANK_SPEED_RAD_S)
     m = gait_metrics(kin)
     _, level = sole_pose(g)
+    stops = (g.ankle.lower_stop_rad, g.ankle.upper_stop_rad) if g.ankle.kind == "sprung" \
+        else DEFAULT_ANKLE_STOPS_RAD
     f = {**dataclasses.asdict(m),
          **frame_fixed_figures(kin, CRANK_SPEED_RAD_S, SOLE_LENGTH_M, SOLE_THICKNESS_M, level,
-                               ankle, DEFAULT_ANKLE_STOPS_RAD)}
+                               ankle, stops)}
     P = kin.p_AoP_W
     f["thigh_m"] = float(np.mean(np.linalg.norm(P["L"] - P["F"], axis=1)))
     f["shank_m"] = float(np.mean(np.linalg.norm(P["M"] - P["L"], axis=1)))
@@ -154,7 +156,9 @@ FRONT_FIGURES = ("ground_stance_angle_deg", "stance_advance_per_half_rev_m",
 
 
 def _candidate(step, x, lo, hi, stride, ankle) -> Candidate:
-    g = validate_geometry(po.geometry_from_vector(x, stride))
+    g = po.geometry_from_vector(x, stride)
+    g.ankle = Ankle(kind=ankle)  # a sprung ankle's spring and stops: the defaults
+    g = validate_geometry(g)
     f = design_figures(g, stride, ankle, po.at_bounds(x, lo, hi))
     return Candidate(step, x.copy(), g, f, judged(f, stride))
 
