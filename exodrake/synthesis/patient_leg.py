@@ -33,7 +33,7 @@ from exodrake.machine.geometry import (REFERENCE_GEOMETRY_FILE, Ankle, LegGeomet
                                        load_geometry, validate_geometry)
 from exodrake.machine.kinematics import crank_samples, solve_leg
 from exodrake.synthesis import polish as po
-from exodrake.synthesis.stride import Stride, patient_stride
+from exodrake.synthesis.stride import Stride, knee_maxima, patient_stride
 
 ANKLE_KINDS = ("sprung", "rigid")
 CRANK_SPEED_RAD_S = 4.0  # the paper's [rad/s]
@@ -105,6 +105,7 @@ def design_figures(g: LegGeometry, stride: Stride, ankle: str,
     f = {**dataclasses.asdict(m),
          **frame_fixed_figures(kin, CRANK_SPEED_RAD_S, SOLE_LENGTH_M, SOLE_THICKNESS_M, level,
                                ankle, stops)}
+    f["knee_maxima_per_revolution"] = float(knee_maxima(kin.knee_angle_deg))
     P = kin.p_AoP_W
     f["thigh_m"] = float(np.mean(np.linalg.norm(P["L"] - P["F"], axis=1)))
     f["shank_m"] = float(np.mean(np.linalg.norm(P["M"] - P["L"], axis=1)))
@@ -152,7 +153,8 @@ FRONT_FIGURES = ("ground_stance_angle_deg", "stance_advance_per_half_rev_m",
                  "hip_range_deg", "knee_range_deg", "min_transmission_angle_deg",
                  "envelope_behind_hip_m", "envelope_ahead_of_hip_m", "envelope_above_hip_m",
                  "stance_load_peak_pin_force_N", "stance_load_peak_pin",
-                 "stance_load_peak_crank_torque_Nm", "design_variables_at_bound")
+                 "stance_load_peak_crank_torque_Nm", "knee_maxima_per_revolution",
+                 "design_variables_at_bound")
 
 
 def _candidate(step, x, lo, hi, stride, ankle) -> Candidate:

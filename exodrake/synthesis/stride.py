@@ -111,3 +111,52 @@ def ideal_path(stride: Stride, theta, line_deg: float = LINE_DEG,
     dx = np.where(t < ts, -v, -v + amp * np.sin(np.pi * s) ** 2)
     hip, knee = leg_ik(stride, x, z)
     return IdealPath(t, x, z, dx, hip, knee, t < ts)
+
+
+def least_stance_knee_deg(stride: Stride, stroke_m: float, monotonic: bool) -> float:
+    """The least largest knee flexion [deg] with which M, on this patient's leg
+    about a fixed hip, can run a level stroke of ``stroke_m`` [m] anywhere below
+    the hip; ``monotonic``: with the knee only extending (or only flexing) along
+    the stroke, i.e. the stroke wholly ahead of or behind the point under the
+    hip.  A property of the leg, not of a linkage: grid of the stroke's depth by 0.1 mm
+    and centre by 1 mm."""
+    reach = stride.thigh_m + stride.shank_m
+    half = stroke_m / 2
+    best = math.inf
+    # A shallower stroke flexes the knee less wherever it is, so only the depths
+    # near the reach matter.
+    for h in np.arange(0.96 * reach, reach, 0.0001):
+        centres = np.arange(-0.40, 0.40, 0.001)
+        if monotonic:
+            centres = centres[np.abs(centres) >= half]
+        x = centres[:, None] + np.linspace(-half, half, 41)[None, :]
+        _, knee = leg_ik(stride, x, np.full_like(x, -h))
+        worst = np.max(knee, axis=1)
+        ok = ~np.any(np.isnan(knee), axis=1)
+        if ok.any():
+            best = min(best, float(np.degrees(np.min(worst[ok]))))
+    return best
+
+
+def knee_maxima(knee_deg: np.ndarray, prominence_deg: float = 1.0) -> int:
+    """Local maxima of a knee angle sampled evenly over a revolution (cyclic) that
+    stand at least ``prominence_deg`` above the lowest point on each side before a
+    higher one [-]: normal gait has two (loading response and swing)."""
+    k = np.asarray(knee_deg, float)
+    n = k.size
+    count = 0
+    for i in range(n):
+        if not (k[i] >= k[i - 1] and k[i] > k[(i + 1) % n]):
+            continue
+        drops = []
+        for step in (1, -1):
+            low, j = k[i], i
+            for _ in range(n - 1):
+                j = (j + step) % n
+                if k[j] > k[i]:
+                    break
+                low = min(low, k[j])
+            drops.append(k[i] - low)
+        if min(drops) >= prominence_deg:
+            count += 1
+    return count

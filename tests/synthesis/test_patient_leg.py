@@ -122,3 +122,31 @@ def test_the_stages_residuals_are_at_their_tolerance_scale():
     y = np.array([(lo + hi) / 2 for lo, hi in bounds])
     r = fg.hip_residuals(y, s, 60, (1, 1))
     assert r.shape == (3 * 60 + 3 + 6 * 60,) and np.all(np.isfinite(r))
+
+
+def test_a_185_deg_stance_with_the_knee_under_20_deg_needs_a_knee_that_flexes_and_extends():
+    # The leg alone (hip fixed, Winter's segments): a level stroke of the
+    # advance x 185 / 180 wholly ahead of or behind the point under the hip
+    # needs more than the 20 deg target; placed under the hip, the knee must
+    # flex into the stroke's middle and extend again (two maxima a revolution).
+    from exodrake.synthesis.stride import knee_maxima, least_stance_knee_deg
+
+    s = patient_stride(1.75)
+    stroke = s.advance_per_half_rev_m * 185.0 / 180.0
+    # Closed form, the far end(s) at full reach R: behind the hip the near end
+    # is under it at depth sqrt(R^2 - S^2); centred, the middle at sqrt(R^2 - S^2 / 4).
+    t, sh = s.thigh_m, s.shank_m
+    R = t + sh
+
+    def knee_at(d):
+        return math.degrees(math.acos((d * d - t * t - sh * sh) / (2 * t * sh)))
+
+    monotonic = knee_at(math.sqrt(R * R - stroke * stroke))
+    centred = knee_at(math.sqrt(R * R - stroke * stroke / 4))
+    assert monotonic > 20.0 and centred < 20.0
+    # The grid's resolution (0.1 mm in depth, 1 mm in centre) [deg].
+    assert least_stance_knee_deg(s, stroke, monotonic=True) == pytest.approx(monotonic, abs=0.3)
+    assert least_stance_knee_deg(s, stroke, monotonic=False) == pytest.approx(centred, abs=0.3)
+    p = ideal_path(s, crank_samples(360))
+    assert knee_maxima(np.degrees(p.knee_rad)) == 2
+    assert knee_maxima(30.0 + 20.0 * np.cos(crank_samples(360))) == 1
