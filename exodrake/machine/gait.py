@@ -413,8 +413,10 @@ def frame_fixed_figures(kin: LegKinematics, crank_speed_rad_s: float, sole_lengt
         raise ValueError(f"ankle = {ankle!r}: allowed are 'rigid' and 'sprung'")
     envelope = machine_envelope(kin)
     M = kin.p_AoP_W["M"]
+    spacing, between = pin_spacing(kin)
     return {
         **ankle_figures,
+        "min_pin_spacing_m": spacing, "min_pin_spacing_pins": between,
         "ground_stance_point": stance.point,
         "ground_stance_angle_deg": stance.stance_angle_deg,
         "ground_stance_length_m": stance.stance_length_m,
@@ -444,6 +446,25 @@ def ankle_stance(kin: LegKinematics, stance: GroundStance, sole_level_phi9_rad: 
         lower, upper = stops_rad
         out["ankle_stance_stop_margin_rad"] = float(min(q.min() - lower, upper - q.max()))
     return out
+
+
+#: The pins of each link but the crank, in pairs: a link's pins cannot sit closer
+#: than their bearings' housings allow.
+LINK_PIN_PAIRS = (("B", "C"), ("B", "D"), ("C", "D"), ("E", "C"), ("D", "G"), ("D", "H"),
+                  ("G", "H"), ("F", "G"), ("F", "L"), ("G", "L"), ("F", "I"), ("F", "J"),
+                  ("I", "J"), ("H", "I"), ("J", "K"), ("L", "K"), ("L", "M"), ("K", "M"))
+#: Least distance of two pins of one link [m]: two 608 pairs' 22 mm outer
+#: diameters side by side with a wall between.
+MIN_PIN_SPACING_M = 0.025
+
+
+def pin_spacing(kin: LegKinematics) -> tuple[float, str]:
+    """The least distance between two pins of one link (the crank aside) [m], and
+    which: the links are rigid, so the first sample's distances hold at all."""
+    P = kin.p_AoP_W
+    d = {f"{a}-{b}": float(np.linalg.norm(P[a][0] - P[b][0])) for a, b in LINK_PIN_PAIRS}
+    worst = min(d, key=d.get)
+    return d[worst], worst
 
 
 @dataclasses.dataclass
@@ -528,6 +549,9 @@ FRAME_FIXED_TARGETS = (
            "<= 200 mm", "wearable beside the patient"),
     Target("envelope_above_hip_m", "machine above the hip", None, 0.250, 1e3, "mm",
            "<= 250 mm", "wearable beside the patient"),
+    Target("min_pin_spacing_m", "closest pins of one link (crank aside)", MIN_PIN_SPACING_M,
+           None, 1e3, "mm", f">= {MIN_PIN_SPACING_M * 1e3:g} mm",
+           "two pins' bearings (608 pairs, 22 mm outer diameter) side by side with a wall"),
     Target("ankle_stance_stop_margin_rad", "ankle inside its stops in stance", 0.0, None,
            180.0 / math.pi, "deg", ">= 0 deg to each stop",
            "with the sole flat the shank's turn is the ankle's; past a stop the sole tips",

@@ -8,8 +8,9 @@ the patient's, so L and M follow), and the crank angle at which the ankle's
 level stroke begins.  Every residual is 1 at its tolerance (0 inside a
 one-sided one): M level and at one backward speed over the stroke, lifting
 like the ideal path's swing, the swing height, the stance knee, the hip and knee
-ranges, every transmission angle, the envelope about the hip; and, with a
-weight, the stance load case's largest pin force and crank torque
+ranges, every transmission angle, the envelope about the hip, the pins of a
+link far enough apart for their bearings and the crank long enough; and, with
+a weight, the stance load case's largest pin force and crank torque
 (:func:`load_residuals`).
 """
 
@@ -20,7 +21,8 @@ import math
 
 import numpy as np
 
-from exodrake.machine.gait import HIP_RANGE_TARGET_DEG, KNEE_MIN_TARGET_DEG, KNEE_RANGE_TARGET_DEG
+from exodrake.machine.gait import (HIP_RANGE_TARGET_DEG, KNEE_MIN_TARGET_DEG,
+                                   KNEE_RANGE_TARGET_DEG, LINK_PIN_PAIRS, MIN_PIN_SPACING_M)
 from exodrake.machine.geometry import LegGeometry, geometry_from_configuration
 from exodrake.machine.kinematics import AssemblyError, POINT_NAMES, crank_samples, solve_leg
 from exodrake.synthesis.chains import down
@@ -40,6 +42,9 @@ STANCE_KNEE_MAX_DEG = 17.0  # asked, 3 deg under the 20 deg target [deg]
 Z_TOL_M, SWING_TOL_M, SPEED_TOL = 0.0002, 0.002, 0.02
 HEIGHT_TOL_M = 0.0005
 CLEARANCE_M = 0.010  # rise asked of M after the line, as the ideal path's [m]
+#: Least crank radius asked [m]: the shaft's arm and its pin B (the reference's
+#: is 20 mm); a shorter crank needs more torque for the same work.
+MIN_CRANK_M = 0.015
 ENVELOPE_TOL_M = 0.002
 #: Width of a length box and of an angle box about the start of a polish [m, rad].
 BOX_M, BOX_RAD = 0.10, 1.0
@@ -99,7 +104,7 @@ class Ask:
 def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMPLES) -> np.ndarray:
     """The residuals of the module docstring, without the loads."""
     n = samples
-    size = 4 * n + 9 + 4 * n + 3 * len(POINT_NAMES) * n
+    size = 4 * n + 9 + 4 * n + 3 * len(POINT_NAMES) * n + len(LINK_PIN_PAIRS) + 1
     try:
         kin = solve_leg(geometry_from_vector(x, stride), crank_samples(n))
     except AssemblyError as e:
@@ -132,6 +137,10 @@ def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMP
               _hinge(KNEE_RANGE_DEG[0] - np.ptp(knee)), _hinge(np.ptp(knee) - KNEE_RANGE_DEG[1]),
               _hinge(KNEE_MIN_DEG - knee.min()),
               _hinge(np.max(knee[near]) - ask.stance_knee_max_deg), 0.0, 0.0]
+    P0 = {k: v[0] for k, v in kin.p_AoP_W.items()}
+    spacing = [_hinge(MIN_PIN_SPACING_M + 0.002 - np.linalg.norm(P0[a] - P0[b])) / 0.001
+               for a, b in LINK_PIN_PAIRS]
+    crank = _hinge(MIN_CRANK_M - float(x[0])) / 0.001
     mu = np.concatenate([np.maximum(0.0, ask.mu_floor_deg - m) for m in
                          kin.transmission_angle_deg.values()])
     env = []
@@ -142,7 +151,8 @@ def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMP
         env += [np.maximum(0.0, -d[:, 0] - behind), np.maximum(0.0, d[:, 0] - ahead),
                 np.maximum(0.0, d[:, 1] - above)]
     env = np.concatenate(env) / ENVELOPE_TOL_M
-    return np.concatenate([rz / sq, rv / sq, rx / sq, np.zeros(n), ranges, mu / sq, env / sq])
+    return np.concatenate([rz / sq, rv / sq, rx / sq, np.zeros(n), ranges, mu / sq, env / sq,
+                           spacing, [crank]])
 
 
 def load_residuals(x, stride: Stride, pin_scale_N: float, torque_scale_Nm: float,
