@@ -48,10 +48,13 @@ LINE_STEPS = ((po.Ask(180.0, track_swing=True), 200, 0.0),) * 4 + (
     (po.Ask(150.0), 150, 0.3), (po.Ask(160.0), 150, 0.3), (po.Ask(170.0), 150, 0.3))
 #: Probes of what binds, from the best step: its line with one constraint
 #: relaxed (the transmission floor to 26 deg; the box about the hip to 600 mm
-#: behind, 300 ahead and 300 above).  Rows of the front, adopted only if they
-#: still meet every target the best step met.
+#: behind, 300 ahead and 300 above), or with the knee asked to flex into the
+#: line's middle as a long level line needs (exodrake.synthesis.stride.
+#: least_stance_knee_deg).  Rows of the front, adopted only if they still meet
+#: every target the best step met.
 PROBES = (("transmission floor 26 deg", dict(mu_floor_deg=26.0)),
-          ("box about the hip relaxed", dict(envelope_m=(0.600, 0.300, 0.300))))
+          ("box about the hip relaxed", dict(envelope_m=(0.600, 0.300, 0.300))),
+          ("the ideal path's knee asked on the line", dict(knee_tol_deg=1.0)))
 PROBE_NFEV = 150
 #: Weights of the load residuals (largest pin force / 1 kN, crank torque / 5 N m)
 #: of the load-weighted polishes from the best step.

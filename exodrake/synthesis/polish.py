@@ -99,6 +99,9 @@ class Ask:
     #: then moves like a gait while it finds the line.
     track_swing: bool = False
     stance_knee_max_deg: float = STANCE_KNEE_MAX_DEG
+    #: Ask the knee on the line to follow the ideal path's, within this [deg]
+    #: (0: not asked): the flexion into mid-stance a long level line needs.
+    knee_tol_deg: float = 0.0
 
 
 def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMPLES) -> np.ndarray:
@@ -127,6 +130,9 @@ def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMP
     speed = -kin.v_WP["M"][:, 0] / kin.phi_dot[1]
     rv = np.where(near, (speed - v_asked) / (SPEED_TOL * v_asked), 0.0)
     rx = np.zeros(n)
+    if ask.knee_tol_deg > 0.0:
+        rx = np.where(line, (kin.knee_angle_deg - np.degrees(path.knee_rad)) / ask.knee_tol_deg,
+                      0.0)
     if ask.track_swing:
         x_line = float(np.mean(M[line, 0] - path.x_m[line]))
         rx = np.where(line, 0.0, (M[:, 0] - path.x_m - x_line) / (5 * SWING_TOL_M))
