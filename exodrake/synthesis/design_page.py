@@ -28,7 +28,8 @@ def geometry_header(result: SynthesisResult) -> str:
         f"Figures at 720 crank samples, 4 rad/s, stance measured on "
         f"{f['ground_stance_point']}:",
         targets_text(a.targets),
-        f"Stance load case (75 kg): largest pin force {f['stance_load_peak_pin_force_N']:.0f} N "
+        f"Stance load case (75 kg, the floor's push {f['stance_load_friction_fraction']:g} of the "
+        f"vertical): largest pin force {f['stance_load_peak_pin_force_N']:.0f} N "
         f"({f['stance_load_peak_pin']}), crank torque "
         f"{f['stance_load_peak_crank_torque_Nm']:.2f} N m.",
         "Targets missed: " + (", ".join(a.missed) or "none") + "."])
@@ -111,7 +112,9 @@ def comparison_files(geometry_path: Path, result: SynthesisResult, folder: Path,
     for r0, r1 in zip(ref_t, result.adopted.targets):
         lines.append(_row([r1["label"], r1["target"], f"{_value(r0)} ({_verdict(r0)})",
                            f"{_value(r1)} ({_verdict(r1)})"]))
-    lines += ["", _row(["stance load case (75 kg)", "reference", "design"]), _row(["---"] * 3),
+    lines += ["", _row([f"stance load case (75 kg, the floor's push "
+                        f"{ref_f['stance_load_friction_fraction']:g} of the vertical)",
+                        "reference", "design"]), _row(["---"] * 3),
               _row(["largest pin force", f"{ref_f['stance_load_peak_pin_force_N']:.0f} N "
                     f"({ref_f['stance_load_peak_pin']})",
                     f"{result.adopted.figures['stance_load_peak_pin_force_N']:.0f} N "

@@ -68,11 +68,15 @@ def weight_carried_N(mass_model) -> float:
     return 9.81 * (legs_and_links + (1.0 - BODY_WEIGHT_SUPPORT) * upper)
 
 
-def stance_load_case(geometry: LegGeometry, samples: int = 90):
+def stance_load_case(geometry: LegGeometry, samples: int = 90,
+                     horizontal_fraction: float = 0.0):
     """Frame-fixed inverse dynamics with the weight carried pushed up at the foot
     point M of each leg in stance (within 1.5 mm of its lowest), shared equally
-    when both are; returns (largest pin force [N], its joint, peak |crank
-    torque| [N m], weight carried [N])."""
+    when both are; with ``horizontal_fraction`` h > 0 also the cases with a
+    horizontal push of h times the vertical one at each foot in stance, forward
+    and backward (the floor's friction, which the thigh's drive resists with the
+    leg's whole length as the lever).  Returns (largest pin force over the cases
+    [N], its joint, peak |crank torque| [N m], weight carried [N])."""
     from exodrake.dynamics import newton_euler as ne
     from exodrake.machine.gait import stance_indices
 
@@ -86,11 +90,17 @@ def stance_load_case(geometry: LegGeometry, samples: int = 90):
         mask[stance_indices(leg.p_AoP_W["M"][:, 1])] = True
         down[p] = mask
     count = sum(m.astype(float) for m in down.values())
+    # The cases stacked as repeated revolutions: one solve for all of them.
+    pushes = (0.0,) if horizontal_fraction <= 0.0 else (0.0, horizontal_fraction,
+                                                        -horizontal_fraction)
+    cases = len(pushes)
     forces = {}
     for p, leg in kin.legs.items():
         share = np.where(down[p], W / np.maximum(count, 1.0), 0.0)
-        forces[p + "shank_LKM"] = (leg.p_AoP_W["M"], np.stack([0.0 * share, share], -1))
-    res = ne.dyad_inverse_dynamics(geometry, mass, phi, 4.0, 0.0, external_forces=forces)
+        F = np.concatenate([np.stack([h * share, share], -1) for h in pushes])
+        forces[p + "shank_LKM"] = (np.tile(leg.p_AoP_W["M"], (cases, 1)), F)
+    res = ne.dyad_inverse_dynamics(geometry, mass, np.tile(phi, cases), 4.0, 0.0,
+                                   external_forces=forces)
     peaks = {name: float(np.max(np.hypot(*F.T))) for name, F in res.joint_force_W_N.items()}
     worst = max(peaks, key=peaks.get)
     return peaks[worst], worst, float(np.max(np.abs(res.crank_torque_Nm))), W

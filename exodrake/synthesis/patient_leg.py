@@ -56,7 +56,7 @@ PROBES = (("transmission floor 26 deg", dict(mu_floor_deg=26.0)),
           ("box about the hip relaxed", dict(envelope_m=(0.600, 0.300, 0.300))),
           ("the ideal path's knee asked on the line", dict(knee_tol_deg=1.0)))
 PROBE_NFEV = 150
-#: Weights of the load residuals (largest pin force / 1 kN, crank torque / 5 N m)
+#: Weights of the load residuals (largest pin force / 1 kN, crank torque / 10 N m)
 #: of the load-weighted polishes from the best step.
 LOAD_WEIGHTS = (1.0, 3.0)
 LOAD_NFEV = 60
@@ -113,8 +113,12 @@ def design_figures(g: LegGeometry, stride: Stride, ankle: str,
     f["thigh_m"] = float(np.mean(np.linalg.norm(P["L"] - P["F"], axis=1)))
     f["shank_m"] = float(np.mean(np.linalg.norm(P["M"] - P["L"], axis=1)))
     pin, joint, torque, weight = stance_load_case(g, 360)
+    f.update(stance_load_vertical_peak_pin_force_N=pin, stance_load_vertical_peak_pin=joint,
+             stance_load_vertical_peak_crank_torque_Nm=torque, stance_load_weight_N=weight)
+    pin, joint, torque, _ = stance_load_case(g, 360, po.FRICTION_FRACTION)
     f.update(stance_load_peak_pin_force_N=pin, stance_load_peak_pin=joint,
-             stance_load_peak_crank_torque_Nm=torque, stance_load_weight_N=weight)
+             stance_load_peak_crank_torque_Nm=torque,
+             stance_load_friction_fraction=po.FRICTION_FRACTION)
     if variables_at_bound is not None:
         f["design_variables_at_bound"] = float(len(variables_at_bound))
         f["design_variables_at_bound_names"] = ", ".join(variables_at_bound) or "none"

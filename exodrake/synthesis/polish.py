@@ -46,6 +46,11 @@ CLEARANCE_M = 0.010  # rise asked of M after the line, as the ideal path's [m]
 #: is 20 mm); a shorter crank needs more torque for the same work.
 MIN_CRANK_M = 0.015
 ENVELOPE_TOL_M = 0.002
+#: The stance load case's horizontal push at a foot, of its vertical one [-]: the
+#: floor's shear in walking, about 0.2-0.3 of the weight at its peaks; the
+#: vertical load alone misses what the thigh's drive must resist (the v1
+#: reference: 557 N frame fixed vertical only, 1490 N with it, 2.3 kN walking).
+FRICTION_FRACTION = 0.3
 #: Width of a length box and of an angle box about the start of a polish [m, rad].
 BOX_M, BOX_RAD = 0.10, 1.0
 
@@ -163,19 +168,22 @@ def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMP
 
 def load_residuals(x, stride: Stride, pin_scale_N: float, torque_scale_Nm: float,
                    samples: int = 60) -> np.ndarray:
-    """The stance load case (:func:`exodrake.synthesis.leg.stance_load_case`) of
-    the design: its largest pin force and crank torque over the given scales."""
+    """The stance load case (:func:`exodrake.synthesis.leg.stance_load_case`,
+    with the floor's push :data:`FRICTION_FRACTION` of the vertical forward and
+    backward) of the design: its largest pin force and crank torque over the
+    given scales."""
     from exodrake.synthesis.leg import stance_load_case
 
     try:
-        pin, _, torque, _ = stance_load_case(geometry_from_vector(x, stride), samples)
+        pin, _, torque, _ = stance_load_case(geometry_from_vector(x, stride), samples,
+                                             FRICTION_FRACTION)
     except AssemblyError:
         return np.array([10.0, 10.0])
     return np.array([pin / pin_scale_N, torque / torque_scale_Nm])
 
 
 def polish(x0, stride: Stride, ask: Ask = Ask(), load_weight: float = 0.0,
-           max_nfev: int = 400, scales=(1000.0, 5.0)):
+           max_nfev: int = 400, scales=(1000.0, 10.0)):
     """Bounded least squares from ``x0`` in :func:`box_about` on the kinematic
     residuals and, weighted by ``load_weight``, the load residuals; (x, lo, hi)."""
     from scipy.optimize import least_squares
