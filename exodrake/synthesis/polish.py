@@ -25,9 +25,18 @@ from exodrake.machine.gait import (HIP_RANGE_TARGET_DEG, KNEE_MIN_TARGET_DEG,
                                    KNEE_RANGE_TARGET_DEG, LINK_PIN_PAIRS, MIN_PIN_SPACING_M)
 from exodrake.machine.geometry import LegGeometry, geometry_from_configuration
 from exodrake.machine.kinematics import AssemblyError, POINT_NAMES, crank_samples, solve_leg
-from exodrake.synthesis.chains import down
-from exodrake.synthesis.function_generation import ENVELOPE_M, MU_FLOOR_DEG
 from exodrake.synthesis.stride import LINE_DEG, Stride, ideal_path
+
+MU_FLOOR_DEG = 36.0  # transmission angle asked of every dyad, 1 deg over the target [deg]
+#: The box about the hip F the polish keeps every point in, 10 mm inside the
+#: wearable targets (behind, ahead of, above) [m].
+ENVELOPE_M = (0.290, 0.190, 0.240)
+
+
+def down(a):
+    """The unit vector at angle ``a`` [rad] from the downward vertical, + forward."""
+    return np.array([math.sin(a), -math.cos(a)])
+
 
 VARIABLE_NAMES = ("AB", "E_x", "E_z", "F_x", "F_z", "C_x", "C_z", "D_x", "D_z", "G_x", "G_z",
                   "H_x", "H_z", "I_x", "I_z", "J_x", "J_z", "K_x", "K_z", "thigh_angle",

@@ -1,6 +1,7 @@
-"""The fitted leg's synthesis: the stride's scaling, the vectorized sub-chains
-against the package's closed form, the design vector, the figures by two
-routes, and a reduced-budget synthesis (assembles everywhere, deterministic)."""
+"""The fitted leg's synthesis: the stride's scaling, the design vector, the
+figures by two routes, what binds for the leg alone, the load case with the
+floor's push, and a reduced-budget synthesis (assembles everywhere,
+deterministic)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import pytest
 from exodrake.machine import gait
 from exodrake.machine.geometry import geometry_to_yaml, load_geometry
 from exodrake.machine.kinematics import POINT_NAMES, crank_samples, solve_leg
-from exodrake.synthesis import chains, function_generation as fg, patient_leg as pl
+from exodrake.synthesis import patient_leg as pl
 from exodrake.synthesis import polish as po
 from exodrake.synthesis.stride import ideal_path, line_depth_m, patient_stride
 
@@ -38,35 +39,6 @@ def test_the_stride_scales_with_the_leg_and_the_ideal_path_advances_as_asked(hei
     # The line's middle, nearest the hip, has the knee at the asked flexion.
     assert math.degrees(np.max(p.knee_rad[p.on_line])) == pytest.approx(14.0, abs=0.05)
     assert line_depth_m(s) < s.thigh_m + s.shank_m
-
-
-def test_the_sub_chains_put_every_point_where_the_closed_form_does():
-    s = patient_stride(1.75)
-    rng = np.random.default_rng(3)
-    g = pl.scaled_reference(s)
-    x = po.vector_from_geometry(g, 0.0)
-    g = po.geometry_from_vector(x, s)
-    kin = solve_leg(g, crank_samples(90))
-    # The sub-chains' variables of the same leg, read off its configuration at 0.
-    P0 = {k: v[0] for k, v in kin.p_AoP_W.items()}
-    D_u, D_v = g.points.D_on_BC.u_m, g.points.D_on_BC.v_m
-    y = np.array([g.lengths.AB_m, *P0["E"], g.lengths.BC_m, g.lengths.CE_m, D_u, D_v,
-                  *P0["F"], g.lengths.FG_m, g.lengths.DG_m, 0.0])
-    pts, _, gap = chains.hip_chain(y, crank_samples(90), (g.branches.ECB, g.branches.DGF))
-    assert gap == 0.0
-    pts["L"] = kin.p_AoP_W["L"]
-    K = g.points.M_on_LK  # M's coordinates give K's: K is on the base line L->K
-    lk = g.lengths.LK_m
-    # K in the shank's coordinates with u along L->M.
-    ang = math.atan2(K.v_m, K.u_m)
-    w = np.array([g.points.H_on_DG.u_m, g.points.H_on_DG.v_m, g.lengths.FI_m, g.lengths.HI_m,
-                  g.points.J_on_FI.u_m, g.points.J_on_FI.v_m, g.lengths.JK_m,
-                  lk * math.cos(-ang), lk * math.sin(-ang)])
-    P, _, _, gap = chains.knee_chain(w, pts, s.shank_m, (g.branches.FIH, g.branches.JKL))
-    assert gap == 0.0
-    for name in POINT_NAMES:
-        assert np.max(np.abs(P[name] - kin.p_AoP_W[name])) < 1e-9, name
-    del rng
 
 
 def test_the_design_vector_round_trips_and_keeps_the_patients_leg():
@@ -116,14 +88,6 @@ def test_a_reduced_synthesis_assembles_everywhere_and_is_deterministic():
     assert geometry_to_yaml(c.adopted.geometry) != geometry_to_yaml(a.adopted.geometry)
 
 
-def test_the_stages_residuals_are_at_their_tolerance_scale():
-    s = patient_stride(1.75)
-    bounds = chains.bounds(chains.HIP_VARIABLES, s.scale)
-    y = np.array([(lo + hi) / 2 for lo, hi in bounds])
-    r = fg.hip_residuals(y, s, 60, (1, 1))
-    assert r.shape == (3 * 60 + 3 + 6 * 60,) and np.all(np.isfinite(r))
-
-
 def test_a_185_deg_stance_with_the_knee_under_20_deg_needs_a_knee_that_flexes_and_extends():
     # The leg alone (hip fixed, Winter's segments): a level stroke of the
     # advance x 185 / 180 wholly ahead of or behind the point under the hip
@@ -150,3 +114,17 @@ def test_a_185_deg_stance_with_the_knee_under_20_deg_needs_a_knee_that_flexes_an
     p = ideal_path(s, crank_samples(360))
     assert knee_maxima(np.degrees(p.knee_rad)) == 2
     assert knee_maxima(30.0 + 20.0 * np.cos(crank_samples(360))) == 1
+
+
+def test_the_floors_push_adds_to_the_stance_load_case_and_needs_the_thighs_drive():
+    from exodrake.synthesis.leg import stance_load_case
+
+    g = load_geometry()
+    vertical = stance_load_case(g, 60)
+    pushed = stance_load_case(g, 60, 0.3)
+    again = stance_load_case(g, 60, 0.0)
+    assert again == vertical  # h = 0 is the vertical case alone
+    assert pushed[3] == vertical[3]  # the same weight carried
+    # The vertical case is one of the stacked cases, so nothing can drop; the
+    # push turns the leg about the hip, which the crank must hold.
+    assert pushed[0] >= vertical[0] and pushed[2] > 2.0 * vertical[2]
