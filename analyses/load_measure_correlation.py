@@ -4,7 +4,8 @@
 
 For every geometry: the stance load case (:func:`exodrake.synthesis.leg.stance_load_case`,
 360 samples: the largest pin force and crank torque, frame fixed, the weight
-carried pushed up at M in stance) and a short walk (``exodrake walk
+carried pushed up at M in stance; and with the floor's push,
+:data:`exodrake.synthesis.polish.FRICTION_FRACTION` of it, forward and backward) and a short walk (``exodrake walk
 --patient-mass 75 --steps 1 --no-animation``, one at a time, in a child
 process: the walk's model has the rigid sole).  Then Spearman's rank
 correlation of the two routes' largest pin force (the walk's raw peak and its
@@ -24,6 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from exodrake.machine.geometry import load_geometry  # noqa: E402
 from exodrake.synthesis.leg import stance_load_case  # noqa: E402
+from exodrake.synthesis.polish import FRICTION_FRACTION  # noqa: E402
 
 
 def walk_peaks(path: Path, steps: int) -> dict | None:
@@ -54,9 +56,13 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     rows = []
     for p in args.geometries:
-        pin, joint, torque, weight = stance_load_case(load_geometry(p), 360)
+        g = load_geometry(p)
+        pin, joint, torque, weight = stance_load_case(g, 360)
         row = {"geometry": str(p), "stance_load_pin_N": pin, "stance_load_pin": joint,
                "stance_load_crank_torque_Nm": torque}
+        pin, joint, torque, weight = stance_load_case(g, 360, FRICTION_FRACTION)
+        row.update(friction_load_pin_N=pin, friction_load_pin=joint,
+                   friction_load_crank_torque_Nm=torque)
         print(f"walking {p} ...", file=sys.stderr, flush=True)
         row.update(walk_peaks(p, args.steps) or {})
         rows.append(row)
@@ -66,6 +72,10 @@ def main(argv=None) -> int:
     for name, a, b in (("pin_raw", "stance_load_pin_N", "walk_peak_pin_N"),
                        ("pin_20ms", "stance_load_pin_N", "walk_peak_pin_20ms_N"),
                        ("crank_torque", "stance_load_crank_torque_Nm",
+                        "walk_peak_crank_torque_Nm"),
+                       ("friction_pin_raw", "friction_load_pin_N", "walk_peak_pin_N"),
+                       ("friction_pin_20ms", "friction_load_pin_N", "walk_peak_pin_20ms_N"),
+                       ("friction_crank_torque", "friction_load_crank_torque_Nm",
                         "walk_peak_crank_torque_Nm")):
         if len(walked) >= 3:
             rho, pval = spearmanr([r[a] for r in walked], [r[b] for r in walked])

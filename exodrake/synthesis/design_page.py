@@ -77,6 +77,8 @@ def _walk_rows(walks, names) -> list[str]:
     for label, fn in rows:
         out.append(_row([label, *(fn(w["summary"]) if w["summary"] is not None
                                   else "did not walk" for w in walks)]))
+    out += [""] + [f"{name}: {w['failure']}." for name, w in zip(names, walks)
+                   if w["failure"] is not None]
     return out
 
 
@@ -128,7 +130,11 @@ def comparison_files(geometry_path: Path, result: SynthesisResult, folder: Path,
               *_front_rows(result)]
     if walks is not None:
         lines += ["", f"## Walking ({walk_steps} steps, 75 kg, the walk's defaults, the rigid "
-                  "sole of the walk's model)", "", *_walk_rows(walks, ["reference", "design"]),
+                  "sole of the walk's model)", "",
+                  "The walk's model has no ankle joint yet: every geometry walks on a sole "
+                  "fixed to its shank, so a design for a sprung ankle walks here on a sole "
+                  "that turns with the shank through its stance.", "",
+                  *_walk_rows(walks, ["reference", "design"]),
                   "", "![frame height](walk_frame_height.svg)", "",
                   "![hip and knee](walk_hip_knee.svg)"]
     (folder / "index.md").write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -58,7 +58,7 @@ PROBES = (("transmission floor 26 deg", dict(mu_floor_deg=26.0)),
 PROBE_NFEV = 150
 #: Weights of the load residuals (largest pin force / 1 kN, crank torque / 10 N m)
 #: of the load-weighted polishes from the best step.
-LOAD_WEIGHTS = (1.0, 3.0)
+LOAD_WEIGHTS = (1.0,)
 LOAD_NFEV = 60
 STEP_LOAD_WEIGHT = 0.3  # the probes' [-]
 #: The ankle's stops the figures judge when the geometry has no sprung ankle

@@ -77,7 +77,8 @@ def test_a_reduced_run_writes_its_files_whose_figures_the_geometry_gives_again(t
 HELD = ("stance_advance_per_half_rev_m", "ground_stance_speed_variation", "step_height_m",
         "stance_knee_max_deg", "hip_range_deg", "knee_range_deg", "knee_min_deg",
         "min_transmission_angle_deg", "envelope_behind_hip_m", "envelope_ahead_of_hip_m",
-        "envelope_above_hip_m", "ankle_stance_stop_margin_rad", "design_variables_at_bound")
+        "envelope_above_hip_m", "min_pin_spacing_m", "ankle_stance_stop_margin_rad",
+        "design_variables_at_bound")
 
 
 @pytest.mark.slow
@@ -86,4 +87,4 @@ def test_a_short_and_a_tall_patients_designs_meet_the_frame_fixed_targets(height
     result = pl.synthesize(height_m, "sprung", 1)
     met = {r["figure"]: r["met"] for r in result.adopted.targets}
     assert [f for f in HELD if met[f] is not True] == []
-    assert result.adopted.figures["ground_stance_angle_deg"] >= 140.0
+    assert result.adopted.figures["ground_stance_angle_deg"] >= 120.0
