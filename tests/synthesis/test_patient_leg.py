@@ -128,3 +128,28 @@ def test_the_floors_push_adds_to_the_stance_load_case_and_needs_the_thighs_drive
     # The vertical case is one of the stacked cases, so nothing can drop; the
     # push turns the leg about the hip, which the crank must hold.
     assert pushed[0] >= vertical[0] and pushed[2] > 2.0 * vertical[2]
+
+
+def test_the_committed_v6_design_holds_its_figures_and_its_stance_is_the_straight_legs_arc():
+    from exodrake.provenance import REPO_ROOT
+
+    path = REPO_ROOT / "analyses" / "geometries" / "v6_2026-12.yaml"
+    g = load_geometry(path)
+    assert g.ankle.kind == "sprung"
+    s = patient_stride(1.75)
+    f = pl.design_figures(g, s, "sprung")
+    missed = [r["figure"] for r in pl.judged(f, s) if r["met"] is False]
+    assert missed == ["ground_stance_angle_deg"]
+    # The header's figures, to a tolerance far above any CPU's last bits.
+    header = path.read_text()
+    assert "stance (ground point) 127.5 deg" in header
+    assert f["ground_stance_angle_deg"] == pytest.approx(127.5, abs=0.6)
+    assert f["stance_advance_per_half_rev_m"] == pytest.approx(0.1470, abs=2e-4)
+    # Why the stance binds: the knee stays straight, so M runs on an arc of the
+    # leg's length about the hip, which leaves the 1.5 mm band after
+    # 2 sqrt(2 R 1.5 mm) of travel, at the asked speed this many degrees.
+    assert f["stance_knee_max_deg"] < 5.0 and f["knee_min_deg"] > -5.0
+    R = s.thigh_m + s.shank_m
+    arc_deg = math.degrees(2 * math.sqrt(2 * R * 0.0015) / (s.advance_per_half_rev_m / math.pi))
+    assert arc_deg == pytest.approx(121.8, abs=0.2)
+    assert arc_deg <= f["ground_stance_angle_deg"] <= arc_deg + 8.0
