@@ -73,8 +73,11 @@ middle of its stance (:func:`start_crank_angle_rad`; the set point is
 phi1_des = phi0 + omega t) with the closed-chain rates of omega (solved in
 Drake, :class:`exodrake.model.loop_kinematics.LoopKinematics`); the frame stands at the height
 where the machine, crank held, has settled on its soles (a short standing run),
-and moves so that the stance foot starts at rest on the ground, i.e. at the
-walking speed.
+and moves so that the stance sole's contact patch starts at rest on the ground,
+i.e. at the walking speed (:func:`exodrake.walking.walker.stance_contact_velocity_W`:
+the patch, not the foot point M above it, since the shank turns).  The state is
+then consistent with the loops, the drive's set point and the standing contact,
+so the walk starts in its stride with no start transient.
 
 Sign conventions
 ----------------

@@ -253,9 +253,29 @@ def set_initial_state(walker: Walker, root_context, crank_speed_rad_s: float,
     probe = Probe(walker)
     low_leg, z_low = min(((leg, probe.sole_lowest_z_m(ctx, leg)) for leg in machine.legs),
                          key=lambda item: item[1])
-    v_M = probe.point_velocity_W(ctx, low_leg, probe.p_L9M)
+    v_WC = stance_contact_velocity_W(probe, ctx, low_leg)
     plant.GetJointByName("frame_z").set_translation(ctx, -z_low if frame_z_m is None
                                                     else frame_z_m)
     if not config.start_frame_at_rest:
-        plant.GetJointByName("frame_x").set_translation_rate(ctx, -v_M[0])
-        plant.GetJointByName("frame_z").set_translation_rate(ctx, -v_M[2])
+        plant.GetJointByName("frame_x").set_translation_rate(ctx, -v_WC[0])
+        plant.GetJointByName("frame_z").set_translation_rate(ctx, -v_WC[2])
+
+
+def stance_contact_velocity_W(probe: Probe, ctx, leg: str) -> np.ndarray:
+    """v_WC_W [m/s]: the velocity in W of the leg's sole contact point C, the
+    centre of the sole's bottom face, with the frame at rest.
+
+    The walk starts at the middle of the stance window, where the sole is level
+    (:func:`exodrake.machine.mass_properties.sole_pose`), so its contact patch is
+    centred on C.  Setting the frame's velocity to -v_WC puts the patch at rest
+    on the floor, as static friction holds it.  The foot point M would not do:
+    it lies a sole thickness (12 mm) above C and the shank turns (0.61 rad/s at
+    4 rad/s on the reference leg), so with M at rest the patch slides back at
+    about 7 mm/s, and friction then brings the whole frame up to speed through
+    the legs and the drive within the first 5 ms (a 29 N m, 116 W shaft peak at
+    75 kg that no later part of the walk reaches)."""
+    from exodrake.machine.geometry import y_rotation
+
+    R_L9S = y_rotation(probe.sole_pitch)
+    p_L9C = probe.p_L9So + R_L9S @ np.array([0.0, 0.0, -0.5 * SOLE_THICKNESS_M])
+    return probe.point_velocity_W(ctx, leg, p_L9C)

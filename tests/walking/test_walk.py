@@ -66,6 +66,37 @@ def test_speed_controller_holds_the_crank(walk, config):
     assert error.max() < 0.05 * config.crank_speed_rad_s
 
 
+def test_the_stance_sole_starts_at_rest_on_the_floor(leg, config):
+    """The initial state is consistent with the standing contact: every point of
+    the stance sole's (level) bottom face starts with no horizontal velocity,
+    as static friction holds it, while the sole turns with the shank."""
+    from exodrake.walking.recorder import Probe
+    from exodrake.walking.walker import build_walker, set_initial_state
+
+    walker = build_walker(leg, config)
+    root = walker.diagram.CreateDefaultContext()
+    set_initial_state(walker, root, config.crank_speed_rad_s)
+    ctx = walker.plant.GetMyContextFromRoot(root)
+    probe = Probe(walker)
+    stance = min(walker.machine.legs, key=lambda leg_: probe.sole_lowest_z_m(ctx, leg_))
+    X_WL9, V_WL9 = probe.shank_motion(ctx, stance)
+    v_corners_W = [V_WL9.Shift(X_WL9.rotation().matrix() @ p).translational()
+                   for p in probe.sole_corners_L9]
+    assert abs(V_WL9.rotational()[1]) > 0.1  # [rad/s] the sole does turn
+    assert max(abs(v[0]) for v in v_corners_W) < 1e-9  # [m/s] and does not slide
+
+
+def test_the_start_is_no_load_event(walk):
+    """Started in its stride, the drive carries no start transient: over the
+    first 20 ms the shaft torque stays under half the walk's peak (an
+    inconsistent start, the sole sliding at 7 mm/s, gave 29 N m there, above
+    the 23 N m of the stance that follows)."""
+    loads = walk.joint_loads
+    torque_Nm = np.abs(loads.step_crank_torque_Nm)
+    first = loads.step_time_s <= 0.020
+    assert torque_Nm[first].max() < 0.5 * torque_Nm.max()
+
+
 def test_work_energy_budget_closes(walk):
     budget = energy_budget(walk)
     assert budget.contact_work_J <= 0.0  # the soles dissipate
