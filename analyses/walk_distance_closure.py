@@ -154,15 +154,12 @@ def set_initial_state(w, root, crank_speed_rad_s, frame_z_m=None):
         target = plant.GetJointByName(joint.name(), machine.model_instance)
         target.set_angle(ctx, sol.q[0][joint.position_start()])
         target.set_angular_rate(ctx, sol.v[0][joint.velocity_start()])
-    from exodrake.machine.mass_properties import sole_pose, SOLE_LENGTH_M, SOLE_WIDTH_M, SOLE_THICKNESS_M, link_local_points
+    from exodrake.machine.mass_properties import sole_pose, SOLE_LENGTH_M, SOLE_WIDTH_M, SOLE_THICKNESS_M
     from exodrake.machine.geometry import y_rotation
-    local = link_local_points(geometry)
     p_L9So, pitch = sole_pose(geometry)
     R = y_rotation(pitch)
     hx, hy, hz = SOLE_LENGTH_M / 2, SOLE_WIDTH_M / 2, SOLE_THICKNESS_M / 2
     corners = np.array([p_L9So + R @ np.array([sx * hx, sy * hy, -hz]) for sx in (-1, 1) for sy in (-1, 1)])
-    uv = local["shank_LKM"]["M"]
-    p_L9M = np.array([uv[0], 0.0, uv[1]])
     best = None
     for leg in machine.legs:
         X = plant.EvalBodyPoseInWorld(ctx, machine.body(f"{leg}_shank_LKM"))
@@ -173,11 +170,14 @@ def set_initial_state(w, root, crank_speed_rad_s, frame_z_m=None):
     body = machine.body(f"{leg}_shank_LKM")
     X = plant.EvalBodyPoseInWorld(ctx, body)
     V = plant.EvalBodySpatialVelocityInWorld(ctx, body)
-    v_M = V.Shift(X.rotation().matrix() @ p_L9M).translational()
+    # The sole's contact point C (its bottom face's centre) at rest, as in
+    # exodrake.walking.walker.stance_contact_velocity_W.
+    p_L9C = p_L9So + R @ np.array([0.0, 0.0, -hz])
+    v_C = V.Shift(X.rotation().matrix() @ p_L9C).translational()
     plant.GetJointByName("frame_z").set_translation(ctx, -z_low if frame_z_m is None else frame_z_m)
     if not config.start_frame_at_rest:
-        plant.GetJointByName("frame_x").set_translation_rate(ctx, -v_M[0])
-        plant.GetJointByName("frame_z").set_translation_rate(ctx, -v_M[2])
+        plant.GetJointByName("frame_x").set_translation_rate(ctx, -v_C[0])
+        plant.GetJointByName("frame_z").set_translation_rate(ctx, -v_C[2])
 
 
 def walk_config(dt):

@@ -26,9 +26,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 STEPS = 2
-#: The first time steps of a walk carry the start's impulse (the initial state's
-#: velocities made consistent in one step: a force of the order of m dv / dt),
-#: so a raw peak there scales with 1 / dt; the raw peak after it is kept beside [s].
+#: The raw peak after the walk's first 20 ms is kept beside the raw peak: an
+#: initial state inconsistent with the contact is made consistent in the first
+#: steps, by a force of the order of m dv / dt that scales with 1 / dt, and the
+#: two peaks' difference shows it (the results in analyses/levers/ were made
+#: with the foot point M, not the sole's contact patch, at rest at the start) [s].
 START_TRANSIENT_S = 0.02
 
 
