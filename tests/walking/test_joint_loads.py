@@ -191,7 +191,8 @@ def test_newton_euler_equals_the_dense_solve_and_misses_the_port_by_sap_residual
     (analyses/recorder_posthoc_check.py) to 1e-12 of the peaks; it misses Drake's
     port (tree joints, rotated at the step's start state) by SAP's residual,
     measured at most 2.3e-4 of the joint's peak over these 50 ms (0.14 N; the
-    start carries no transient, so the peaks are the stance's, 376-739 N), and
+    start carries no transient, so the peaks are the stance's: 376 N at left E,
+    739 N at the shaft), and
     by 4.6x that rotated with the state after the step (the rotation the
     recorder once used)."""
     import dataclasses
