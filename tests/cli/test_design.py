@@ -88,3 +88,13 @@ def test_a_short_and_a_tall_patients_designs_meet_the_frame_fixed_targets(height
     met = {r["figure"]: r["met"] for r in result.adopted.targets}
     assert [f for f in HELD if met[f] is not True] == []
     assert result.adopted.figures["ground_stance_angle_deg"] >= 120.0
+
+
+def test_a_rigid_ankles_design_is_judged_on_the_soles_lowest_point(tmp_path):
+    summary = design.run(patient_height_m=1.75, ankle="rigid", seed=1, out_dir=tmp_path / "r",
+                         **QUICK)
+    assert summary["figures"]["ground_stance_point"] == "sole lowest point"
+    assert "ankle_stance_stop_margin_rad" not in summary["figures"]
+    assert load_geometry(tmp_path / "r" / "geometry.yaml").ankle.kind == "rigid"
+    judged = {r["figure"]: r["met"] for r in summary["targets"]}
+    assert judged["ankle_stance_stop_margin_rad"] is None  # not applicable
