@@ -24,6 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from exodrake.machine.geometry import load_geometry  # noqa: E402
+from exodrake.provenance import file_sha256  # noqa: E402
 from exodrake.synthesis.leg import stance_load_case  # noqa: E402
 from exodrake.synthesis.polish import FRICTION_FRACTION  # noqa: E402
 
@@ -58,7 +59,8 @@ def main(argv=None) -> int:
     for p in args.geometries:
         g = load_geometry(p)
         pin, joint, torque, weight = stance_load_case(g, 360)
-        row = {"geometry": str(p), "stance_load_pin_N": pin, "stance_load_pin": joint,
+        row = {"geometry": str(p), "sha256": file_sha256(p),
+               "stance_load_pin_N": pin, "stance_load_pin": joint,
                "stance_load_crank_torque_Nm": torque}
         pin, joint, torque, weight = stance_load_case(g, 360, FRICTION_FRACTION)
         row.update(friction_load_pin_N=pin, friction_load_pin=joint,

@@ -31,7 +31,7 @@ from exodrake.machine.gait import (frame_fixed_figures, gait_metrics, judge_targ
                                    stance_indices, targets_for_advance)
 from exodrake.machine.geometry import (REFERENCE_GEOMETRY_FILE, Ankle, LegGeometry,
                                        load_geometry, validate_geometry)
-from exodrake.machine.kinematics import crank_samples, solve_leg
+from exodrake.machine.kinematics import AssemblyError, crank_samples, solve_leg
 from exodrake.synthesis import polish as po
 from exodrake.synthesis.stride import Stride, knee_maxima, patient_stride
 
@@ -85,10 +85,18 @@ def start_vector(stride: Stride, seed: int) -> np.ndarray:
     g = scaled_reference(stride)
     kin = solve_leg(g, crank_samples(FIGURE_SAMPLES))
     idx = stance_indices(kin.p_AoP_W["M"][:, 1])
-    x = po.vector_from_geometry(g, float(crank_samples(FIGURE_SAMPLES)[idx[0]]))
+    x0 = po.vector_from_geometry(g, float(crank_samples(FIGURE_SAMPLES)[idx[0]]))
     rng = np.random.default_rng(seed)
-    x[1:19] += START_JITTER_M * stride.scale * rng.standard_normal(18)
-    return x
+    # An offset that opens a dyad somewhere in the revolution is drawn again.
+    for _ in range(100):
+        x = x0.copy()
+        x[1:19] += START_JITTER_M * stride.scale * rng.standard_normal(18)
+        try:
+            solve_leg(po.geometry_from_vector(x, stride), crank_samples(FIGURE_SAMPLES))
+            return x
+        except AssemblyError:
+            continue
+    return x0
 
 
 def design_figures(g: LegGeometry, stride: Stride, ankle: str,
@@ -199,10 +207,18 @@ def synthesize(patient_height_m: float, ankle: str = "sprung", seed: int = 1,
     front = []
     asks = {}
     for i, (ask, nfev, load_weight) in enumerate(line_steps):
+        previous = x
         x, lo, hi = po.polish(x, stride, ask, load_weight=load_weight, max_nfev=nfev)
         name = f"{i + 1}: line {ask.line_deg:g} deg" + (", swing tracked" if ask.track_swing
                                                           else "")
-        c = _candidate(name, x, lo, hi, stride, ankle)
+        try:
+            c = _candidate(name, x, lo, hi, stride, ankle)
+        except AssemblyError as e:
+            # The polish's samples closed but a dyad opens between them: the step
+            # is dropped and the next starts where this one did.
+            log(f"step {i + 1} of {len(line_steps)}: dropped ({e})")
+            x = previous
+            continue
         front.append(c)
         asks[name] = ask
         log(_progress(f"step {i + 1} of {len(line_steps)} (line {ask.line_deg:g} deg)", c))
@@ -212,14 +228,22 @@ def synthesize(patient_height_m: float, ankle: str = "sprung", seed: int = 1,
     for what, change in probes:
         x, lo, hi = po.polish(best.x, stride, dataclasses.replace(asks[best.step], **change),
                               load_weight=STEP_LOAD_WEIGHT, max_nfev=PROBE_NFEV)
-        c = _candidate(f"probe from {best.step}: {what}", x, lo, hi, stride, ankle)
+        try:
+            c = _candidate(f"probe from {best.step}: {what}", x, lo, hi, stride, ankle)
+        except AssemblyError as e:
+            log(f"probe {what}: dropped ({e})")
+            continue
         front.append(c)
         later.append(c)
         log(_progress(f"probe: {what}", c))
     for w in load_weights:
         x, lo, hi = po.polish(best.x, stride, asks[best.step], load_weight=w,
                               max_nfev=LOAD_NFEV)
-        c = _candidate(f"loads x {w:g} from {best.step}", x, lo, hi, stride, ankle)
+        try:
+            c = _candidate(f"loads x {w:g} from {best.step}", x, lo, hi, stride, ankle)
+        except AssemblyError as e:
+            log(f"loads weighted {w:g}: dropped ({e})")
+            continue
         front.append(c)
         later.append(c)
         log(_progress(f"loads weighted {w:g}", c))
