@@ -61,6 +61,9 @@ PROBE_NFEV = 150
 LOAD_WEIGHTS = (1.0,)
 LOAD_NFEV = 60
 STEP_LOAD_WEIGHT = 0.3  # the probes' [-]
+#: The margin from opening asked of every dyad when a polish's dyad opened
+#: between its samples [m]: wider than a sample's travel (3 deg of a 20 mm crank).
+DYAD_MARGIN_M = 0.002
 #: The ankle's stops the figures judge when the geometry has no sprung ankle
 #: (a rigid geometry measured as if sprung) [rad]: the sprung ankle's defaults.
 DEFAULT_ANKLE_STOPS_RAD = (Ankle().lower_stop_rad, Ankle().upper_stop_rad)
@@ -215,10 +218,19 @@ def synthesize(patient_height_m: float, ankle: str = "sprung", seed: int = 1,
             c = _candidate(name, x, lo, hi, stride, ankle)
         except AssemblyError as e:
             # The polish's samples closed but a dyad opens between them: the step
-            # is dropped and the next starts where this one did.
-            log(f"step {i + 1} of {len(line_steps)}: dropped ({e})")
-            x = previous
-            continue
+            # again from where it started, every dyad kept a margin from opening.
+            log(f"step {i + 1} of {len(line_steps)}: a dyad opens between the samples "
+                f"({e}); again with a margin")
+            ask = dataclasses.replace(ask, dyad_margin_m=DYAD_MARGIN_M * stride.scale)
+            x, lo, hi = po.polish(previous, stride, ask, load_weight=load_weight,
+                                  max_nfev=nfev)
+            name += ", dyad margin"
+            try:
+                c = _candidate(name, x, lo, hi, stride, ankle)
+            except AssemblyError as e:
+                log(f"step {i + 1} of {len(line_steps)}: dropped ({e})")
+                x = previous
+                continue
         front.append(c)
         asks[name] = ask
         log(_progress(f"step {i + 1} of {len(line_steps)} (line {ask.line_deg:g} deg)", c))

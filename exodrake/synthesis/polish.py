@@ -116,6 +116,10 @@ class Ask:
     #: Ask the knee on the line to follow the ideal path's, within this [deg]
     #: (0: not asked): the flexion into mid-stance a long level line needs.
     knee_tol_deg: float = 0.0
+    #: Least distance of each dyad from opening, asked at every sample [m] (0:
+    #: not asked): a margin wider than a sample's travel keeps the dyad closed
+    #: between the samples too.
+    dyad_margin_m: float = 0.0
 
 
 def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMPLES) -> np.ndarray:
@@ -161,6 +165,15 @@ def kinematic_residuals(x, stride: Stride, ask: Ask = Ask(), samples: int = SAMP
     spacing = [_hinge(MIN_PIN_SPACING_M + 0.002 - np.linalg.norm(P0[a] - P0[b])) / 0.001
                for a, b in LINK_PIN_PAIRS]
     crank = _hinge(MIN_CRANK_M - float(x[0])) / 0.001
+    if ask.dyad_margin_m > 0.0:
+        g = kin.p_AoP_W
+        lengths = geometry_from_vector(x, stride).lengths
+        for p1, p2, a, b in (("B", "E", "BC_m", "CE_m"), ("F", "D", "FG_m", "DG_m"),
+                             ("F", "H", "FI_m", "HI_m"), ("J", "L", "JK_m", "LK_m")):
+            l1, l2 = getattr(lengths, a), getattr(lengths, b)
+            d = np.linalg.norm(g[p2] - g[p1], axis=1)
+            margin = np.minimum(l1 + l2 - d, d - abs(l1 - l2))
+            crank += float(np.sum(np.maximum(0.0, ask.dyad_margin_m - margin))) / 0.0001
     mu = np.concatenate([np.maximum(0.0, ask.mu_floor_deg - m) for m in
                          kin.transmission_angle_deg.values()])
     env = []
