@@ -18,12 +18,20 @@ limits, one process):
    polish is a row of the front; the design adopted is the one of least
    largest pin force among the best step and those meeting every target it
    met with a stance at most 2 deg shorter.
+
+What binds: the stance.  From the reference the polish keeps the knee straight
+through the stance, so M swings on an arc of the leg's length about the hip and
+leaves the 1.5 mm band after about 2 sqrt(2 R 1.5 mm) of travel (122 deg at the
+1.75 m patient's speed); a level stroke of 185 deg under a knee of at most
+20 deg needs the knee to flex into mid-stance and extend again
+(:func:`exodrake.synthesis.stride.least_stance_knee_deg`), and the probes (the
+transmission floor and the box about the hip relaxed, that knee asked) do not
+give it at one speed.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
