@@ -26,7 +26,10 @@ bars are combined with the parallel-axis theorem.  Every pin's fitted bearings
 (:mod:`exodrake.machine.pin_bearings`) sit on the joint's distal link, centred on
 the pin; bosses and fasteners are neglected.  The shaft body is both cranks plus a
 steel tube between the two leg planes.  The sole is an aluminium plate fixed to
-the shank at the foot point M (its frame documented in :func:`sole_pose`).
+the shank at the foot point M (its frame documented in :func:`sole_pose`), or,
+on a sprung ankle (:class:`exodrake.machine.geometry.Ankle`), the plate alone is
+the body ``sole`` hinged to the shank at M, its body frame the sole frame S
+(:func:`sole_mount`); the ankle joint's bearings are not modelled.
 """
 
 from __future__ import annotations
@@ -39,7 +42,7 @@ import numpy as np
 from exodrake.machine.geometry import LegGeometry
 from exodrake.machine.pin_bearings import FittedBearing, bearing_ring_inertia_kg_m2, \
     load_fitted_bearings
-from exodrake.machine.topology import LEG_JOINTS, LINK_POINTS
+from exodrake.machine.topology import LEG_JOINTS, LINK_POINTS, has_sole_body, sole_body
 
 #: Shaft between the two cranks: steel tube, 25 mm outer diameter, 3 mm wall
 #: (density 7850 kg/m^3).
@@ -225,3 +228,26 @@ def _solve_sole_pose(geometry: LegGeometry) -> tuple[np.ndarray, float]:
     # Express the in-plane vector d_W in L9 (x along phi9, z 90 deg CCW of it).
     u, v = c * d_W[0] + s * d_W[1], -s * d_W[0] + c * d_W[1]
     return np.array([u, 0.0, v]), phi9
+
+
+def sole_mount(geometry: LegGeometry) -> tuple[str, np.ndarray, float]:
+    """(body, p_BoSo_B [m] (3,), pitch [rad]): the leg's body B that carries the sole
+    plate and the pose of the sole frame S in B (R_BS = R_y(pitch)).  A rigid ankle:
+    the shank and :func:`sole_pose`; a sprung ankle: the sole body, whose frame is S
+    (origin 0, pitch 0).  Everything that places the sole (its contact box, corners,
+    the patient's foot) reads it here."""
+    if has_sole_body(geometry.ankle.kind):
+        return sole_body(geometry.ankle.kind), np.zeros(3), 0.0
+    p_L9So, pitch = sole_pose(geometry)
+    return sole_body(geometry.ankle.kind), p_L9So, pitch
+
+
+def ankle_point_in_sole(geometry: LegGeometry) -> np.ndarray:
+    """p_SoM_S [m] (3,): the foot point M (the ankle's axis) in the sole frame S,
+    from the shank's M and :func:`sole_pose`: (0, 0, t/2) by construction (the
+    plate's top face is centred under M)."""
+    from exodrake.machine.geometry import y_rotation
+
+    uv = link_local_points(geometry)["shank_LKM"]["M"]
+    p_L9So, pitch = sole_pose(geometry)
+    return y_rotation(pitch).T @ (np.array([uv[0], 0.0, uv[1]]) - p_L9So)

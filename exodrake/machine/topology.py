@@ -93,3 +93,43 @@ JOINTS = (("shaft_A", FRAME, SHAFT, "A", "left_"),) + tuple(
     for p in LEG_PREFIXES for name, prox, dist, point in LEG_JOINTS)
 #: Joints whose proximal body is the frame: their forces are the frame reactions.
 FRAME_JOINTS = tuple(j[0] for j in JOINTS if j[1] == FRAME)
+
+
+#: A sprung ankle's sole body (exodrake.machine.geometry.Ankle) and its joint, as
+#: LEG_JOINTS names joints: the revolute ``ankle`` at the foot point M, from the
+#: shank to the sole.  A rigid ankle has neither: its sole plate is part of the
+#: shank, and the names above are the whole machine.
+SOLE = "sole"
+ANKLE_JOINT = ("ankle", "shank_LKM", SOLE, "M")
+
+
+def has_sole_body(ankle_kind: str) -> bool:
+    """True when the sole is a body of its own (a ``sprung`` ankle)."""
+    return ankle_kind == "sprung"
+
+
+def sole_body(ankle_kind: str) -> str:
+    """The leg's body that carries the sole plate: ``sole`` on a sprung ankle,
+    else the shank."""
+    return SOLE if has_sole_body(ankle_kind) else "shank_LKM"
+
+
+def leg_joints(ankle_kind: str) -> tuple:
+    """LEG_JOINTS, with the ankle last on a sprung ankle."""
+    return LEG_JOINTS + ((ANKLE_JOINT,) if has_sole_body(ankle_kind) else ())
+
+
+def body_names(ankle_kind: str) -> tuple:
+    """BODY_NAMES, with each leg's sole (after its shank) on a sprung ankle."""
+    if not has_sole_body(ankle_kind):
+        return BODY_NAMES
+    return (SHAFT,) + tuple(p + link for p in LEG_PREFIXES for link in LINK_NAMES + (SOLE,))
+
+
+def machine_joints(ankle_kind: str) -> tuple:
+    """JOINTS, with each leg's ankle after its knee on a sprung ankle."""
+    if not has_sole_body(ankle_kind):
+        return JOINTS
+    return (("shaft_A", FRAME, SHAFT, "A", "left_"),) + tuple(
+        (p + name, leg_body(p, prox), leg_body(p, dist), point, p)
+        for p in LEG_PREFIXES for name, prox, dist, point in leg_joints(ankle_kind))

@@ -19,7 +19,7 @@ import numpy as np
 from exodrake.machine.geometry import LegGeometry
 from exodrake.machine.kinematics import solve_leg
 from exodrake.machine.mass_properties import link_local_points
-from exodrake.machine.topology import LOOP_JOINTS
+from exodrake.machine.topology import ANKLE_JOINT, LOOP_JOINTS, has_sole_body
 from exodrake.model.plant import Machine, build_plant
 
 
@@ -78,7 +78,11 @@ def loop_gaps_W(plant, ctx, cuts, queries=None) -> np.ndarray:
 class LoopKinematics:
     """Position, velocity and acceleration level loop equations of a machine, from
     Drake's kinematics (no closed form used): the gaps p_WP - p_WQ (x and z of
-    each cut joint; y is identically zero for a planar chain and is dropped)."""
+    each cut joint; y is identically zero for a planar chain and is dropped).
+
+    A sprung ankle is in no loop: the frame-fixed solve holds it at its neutral
+    angle (``ankle.neutral_angle_rad``), at rest, as the rigid ankle holds the sole;
+    the torque that takes is what the spring must give."""
 
     def __init__(self, machine: Machine, geometry: LegGeometry):
         from pydrake.multibody.tree import JacobianWrtVariable
@@ -91,9 +95,15 @@ class LoopKinematics:
         self.crank_q = crank.position_start()
         self.crank_v = crank.velocity_start()
         nq = self.plant.num_positions()
-        self.dep_q = np.array([i for i in range(nq) if i != self.crank_q])
+        #: The ankles' coordinates, held at the neutral angle (position, velocity index).
+        self.held = [(j.position_start(), j.velocity_start()) for j in (
+            machine.joint(f"{leg}_{ANKLE_JOINT[0]}") for leg in machine.legs)] \
+            if has_sole_body(geometry.ankle.kind) else []
+        self.held_angle_rad = geometry.ankle.neutral_angle_rad
+        held_q, held_v = {h[0] for h in self.held}, {h[1] for h in self.held}
+        self.dep_q = np.array([i for i in range(nq) if i != self.crank_q and i not in held_q])
         self.dep_v = np.array([i for i in range(self.plant.num_velocities())
-                               if i != self.crank_v])
+                               if i != self.crank_v and i not in held_v])
         if machine.frame_free:
             raise ValueError("loop solve is for the fixed frame")
         # Built once: grouping the cut points by frame at every query cost more
@@ -136,6 +146,8 @@ class LoopKinematics:
         al = np.broadcast_to(np.asarray(crank_accel_rad_s2, float), (n,))
         nq, nv = plant.num_positions(), plant.num_velocities()
         q = np.zeros(nq)
+        for iq, _ in self.held:
+            q[iq] = self.held_angle_rad
         Q, V, VD = np.zeros((n, nq)), np.zeros((n, nv)), np.zeros((n, nv))
         max_gap = 0.0
         # Continue from phi = 0 towards the first sample in small steps, then along.

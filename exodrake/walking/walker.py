@@ -19,6 +19,7 @@ from exodrake.machine.geometry import LegGeometry
 from exodrake.model.loop_kinematics import LoopKinematics
 from exodrake.machine.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, MassProperties,
                                               sole_pose)
+from exodrake.machine.topology import has_sole_body, sole_body
 from exodrake.model.plant import Machine, add_machine, build_plant
 from exodrake.walking.config import GRAVITY_M_S2, WalkConfig, validate_walk_config
 from exodrake.walking.recorder import Probe, add_walk_logs
@@ -44,13 +45,19 @@ def _in_shank_frame(mp: MassProperties, geometry: LegGeometry) -> MassProperties
 def patient_body_masses(patient: PatientConfig, geometry: LegGeometry, machine: Machine,
                         context) -> dict[str, MassProperties]:
     """Body name -> what the patient adds to it, in that body's frame: thigh and
-    shank (+ foot) on each leg, the upper body on the frame."""
+    shank on each leg, the foot on the body that carries the sole (the shank, or a
+    sprung ankle's sole, whose frame is the sole frame S), the upper body on the
+    frame."""
     human = human_segments(patient, geometry)
-    shank = human["shank"].combined(_in_shank_frame(human["foot"], geometry))
     out = {}
     for leg in machine.legs:
         out[f"{leg}_thigh_FGL"] = human["thigh"]
-        out[f"{leg}_shank_LKM"] = shank
+        if has_sole_body(geometry.ankle.kind):
+            out[f"{leg}_shank_LKM"] = human["shank"]
+            out[f"{leg}_{sole_body(geometry.ankle.kind)}"] = human["foot"]
+        else:
+            out[f"{leg}_shank_LKM"] = human["shank"].combined(
+                _in_shank_frame(human["foot"], geometry))
     # The upper body sits over the hips; where exactly does not matter for the
     # dynamics because the frame does not rotate.  A point-like mass (small inertia).
     m_up = upper_body_mass_kg(patient)
@@ -174,7 +181,8 @@ def build_walker(geometry: LegGeometry, config: WalkConfig, *,
     # The SDF's sole properties are replaced by the configured ones.
     soles = {}
     for leg in machine.legs:
-        (gid,) = plant.GetCollisionGeometriesForBody(machine.body(f"{leg}_shank_LKM"))
+        (gid,) = plant.GetCollisionGeometriesForBody(
+            machine.body(f"{leg}_{sole_body(geometry.ankle.kind)}"))
         scene_graph.AssignRole(plant.get_source_id(), gid, sole_properties(config),
                                RoleAssign.kReplace)
         soles[leg] = gid
