@@ -8,11 +8,21 @@ package, and pytest puts the repository root on the path.  Test legs are built w
 
 import math
 import re
+from pathlib import Path
 
 from exodrake.cli import main
 from exodrake.machine.geometry import (
     REFERENCE_GEOMETRY_FILE, LegGeometry, geometry_from_configuration, load_geometry,
     validate_geometry)
+
+
+#: The reference geometry with a sprung ankle at its defaults: the test geometry
+#: of everything a sprung ankle changes.
+SPRUNG_GEOMETRY_FILE = Path(__file__).parent / "fixtures" / "v1_sprung.yaml"
+
+
+def sprung_geometry() -> LegGeometry:
+    return load_geometry(SPRUNG_GEOMETRY_FILE)
 
 
 def handmade_geometry() -> LegGeometry:

@@ -94,7 +94,8 @@ import numpy as np
 from exodrake.machine.geometry import LegGeometry
 from exodrake.machine.mass_properties import MassProperties, sole_pose
 from exodrake.model.loop_kinematics import LoopKinematics
-from exodrake.machine.topology import BODY_NAMES, LEG_JOINTS, LEGS, LOOP_JOINTS, TREE_JOINTS
+from exodrake.machine.topology import ANKLE_JOINT, BODY_NAMES, LEG_JOINTS, LEGS, LOOP_JOINTS, \
+    TREE_JOINTS, leg_joints
 from exodrake.model.plant import Machine, build_plant, set_patient_masses
 
 
@@ -105,13 +106,18 @@ from exodrake.model.plant import Machine, build_plant, set_patient_masses
 _LEG_ORDER = tuple(name for name, *_ in LEG_JOINTS)
 
 
-def _joint_table():
+def joint_table(ankle_kind: str = "rigid") -> tuple:
+    """:data:`JOINTS` of a machine with this ankle: a sprung ankle adds each leg's
+    ``ankle`` (a tree joint, shank -> sole) after its knee, as
+    :func:`exodrake.machine.topology.machine_joints` orders them."""
     out = [("shaft_A", "frame", "shaft", "tree")]
     for leg in LEGS:
-        for name in _LEG_ORDER:
+        for name, *_ in leg_joints(ankle_kind):
             if name in TREE_JOINTS:
                 prox, dist, _ = TREE_JOINTS[name]
                 kind = "tree"
+            elif name == ANKLE_JOINT[0]:
+                prox, dist, kind = ANKLE_JOINT[1], ANKLE_JOINT[2], "tree"
             else:
                 prox, dist, _ = LOOP_JOINTS[name]
                 kind = "loop"
@@ -120,7 +126,7 @@ def _joint_table():
     return tuple(out)
 
 
-JOINTS = _joint_table()
+JOINTS = joint_table()
 JOINT_NAMES = tuple(j[0] for j in JOINTS)
 
 

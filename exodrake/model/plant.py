@@ -44,9 +44,11 @@ import numpy as np
 from exodrake.machine.geometry import LegGeometry
 from exodrake.provenance import REPO_ROOT
 from exodrake.machine.kinematics import solve_leg
-from exodrake.machine.topology import LEGS, LOOP_JOINTS, TREE_JOINTS
+from exodrake.machine.topology import ANKLE_JOINT, LEGS, LOOP_JOINTS, SOLE, TREE_JOINTS, \
+    has_sole_body
 from exodrake.machine.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, SOLE_WIDTH_M,
-                                              MassProperties, link_local_points,
+                                              MassProperties, ankle_point_in_sole,
+                                              link_local_points,
                                               link_mass_properties,
                                               pin_bearings_mass_properties,
                                               shaft_mass_properties,
@@ -178,9 +180,13 @@ def sdf_text(geometry: LegGeometry, *, legs=LEGS, closure: str = "ball",
     w("<sdf version=\"1.9\" xmlns:drake=\"http://drake.mit.edu\">\n")
     w(f"  <model name=\"{name}\">\n")
     w(_frame_and_shaft_text(geometry, legs, poses, shaft))
+    sprung = has_sole_body(geometry.ankle.kind)
     for leg in legs:
-        w(_leg_links_text(geometry, leg, poses[leg], local, masses, sole, p_LSo, sole_pitch))
+        w(_leg_links_text(geometry, leg, poses[leg], local, masses,
+                          None if sprung else sole, p_LSo, sole_pitch))
         w(_tree_joints_text(leg, local))
+        if sprung:
+            w(_sprung_ankle_text(geometry, leg, sole, p_LSo, sole_pitch))
         if closure != "none":
             w(_loop_closures_text(leg, local, closure))
     w("  </model>\n</sdf>\n")
@@ -219,7 +225,9 @@ def _frame_and_shaft_text(geometry: LegGeometry, legs, poses, shaft) -> str:
 
 def _leg_links_text(geometry: LegGeometry, leg: str, pose: LegPose, local, masses, sole,
                     p_LSo, sole_pitch) -> str:
-    """One leg's moving links at their reference pose; the shank carries the sole."""
+    """One leg's moving links at their reference pose; the shank carries the sole
+    (``sole``: its mass properties), unless ``sole`` is None (a sprung ankle's sole
+    is a body of its own, :func:`_sprung_ankle_text`)."""
     lines = []
     w = lines.append
     for link, (base, end, others) in LINK_POINTS.items():
@@ -230,7 +238,7 @@ def _leg_links_text(geometry: LegGeometry, leg: str, pose: LegPose, local, masse
         w(f"      <pose>{_pose_text((p[0], pose.y_m, p[1]), pitch=-phi)}</pose>\n")
         mp = masses[link]
         pts = local[link]
-        if link == "shank_LKM":
+        if link == "shank_LKM" and sole is not None:
             c, s_ = math.cos(sole_pitch), math.sin(sole_pitch)
             R = np.array([[c, 0, s_], [0, 1, 0], [-s_, 0, c]])  # R_y(pitch)
             mp = mp.combined(MassProperties(sole.mass_kg, p_LSo, R @ sole.I_Bcm_B @ R.T))
@@ -238,7 +246,7 @@ def _leg_links_text(geometry: LegGeometry, leg: str, pose: LegPose, local, masse
         w(_bar_visual(f"{base}{end}", pts[base], pts[end], geometry))
         for o in others:
             w(_bar_visual(f"{base}{o}", pts[base], pts[o], geometry))
-        if link == "shank_LKM":
+        if link == "shank_LKM" and sole is not None:
             w(_sole_geometry(p_LSo, sole_pitch))
         w("    </link>\n")
     return "".join(lines)
@@ -257,6 +265,37 @@ def _tree_joints_text(leg: str, local) -> str:
             "      <axis><xyz>0 -1 0</xyz><limit><effort>0</effort></limit></axis>\n"
             "    </joint>\n")
     return "".join(lines)
+
+
+def _sprung_ankle_text(geometry: LegGeometry, leg: str, sole: MassProperties, p_LSo,
+                       sole_pitch) -> str:
+    """A sprung ankle: the sole plate as the body ``<leg>_sole`` (its frame the sole
+    frame S, placed on the shank where the rigid ankle holds it, so that the ankle
+    angle is zero there) and the revolute joint ``<leg>_ankle`` at M, axis -y as
+    every joint's.  The spring is SDFormat's ``spring_stiffness`` about
+    ``spring_reference`` (Drake's parser makes it a ``RevoluteSpring``), the damper
+    the joint's ``damping``; the stops are the joint's position limits, which Drake
+    enforces in discrete mode only (SAP's limit constraints; a continuous plant
+    ignores them with a warning, see :func:`add_machine`)."""
+    a = geometry.ankle
+    p_SoM = ankle_point_in_sole(geometry)
+    return (f"    <link name=\"{leg}_{SOLE}\">\n"
+            f"      <pose relative_to=\"{leg}_shank_LKM\">{_pose_text(p_LSo, pitch=sole_pitch)}"
+            "</pose>\n"
+            + _inertial_text(sole, "      ")
+            + _sole_geometry(np.zeros(3), 0.0)
+            + "    </link>\n"
+            f"    <joint name=\"{leg}_{ANKLE_JOINT[0]}\" type=\"revolute\">\n"
+            f"      <parent>{leg}_shank_LKM</parent><child>{leg}_{SOLE}</child>\n"
+            f"      <pose>{_pose_text(p_SoM)}</pose>\n"
+            "      <axis><xyz>0 -1 0</xyz>\n"
+            f"        <limit><lower>{a.lower_stop_rad:.17g}</lower>"
+            f"<upper>{a.upper_stop_rad:.17g}</upper><effort>0</effort></limit>\n"
+            f"        <dynamics><damping>{a.damping_Nm_s_rad:.17g}</damping>"
+            f"<spring_reference>{a.neutral_angle_rad:.17g}</spring_reference>"
+            f"<spring_stiffness>{a.stiffness_Nm_rad:.17g}</spring_stiffness></dynamics>\n"
+            "      </axis>\n"
+            "    </joint>\n")
 
 
 def _loop_closures_text(leg: str, local, closure: str) -> str:
@@ -343,13 +382,29 @@ def _header(geometry: LegGeometry, legs, closure, source) -> str:
         + ")",
         "  (exodrake/machine/mass_properties.py); link masses [kg]: "
         + ", ".join(f"{k} {v.mass_kg:.3f}" for k, v in masses.items()) + ".",
-        f"  The shank carries a {SOLE_LENGTH_M:g} x {SOLE_WIDTH_M:g} x {SOLE_THICKNESS_M:g} m "
-        "aluminium sole plate with a compliant hydroelastic contact box.",
+        *_sole_header_lines(geometry),
         "  The human leg's segment masses are not in this file: they are set per patient",
         "  as parameters of the plant's context (exodrake.model.plant.set_patient_masses).",
         "",
     ]
     return "\n".join(lines)
+
+
+def _sole_header_lines(geometry: LegGeometry) -> list:
+    size = f"{SOLE_LENGTH_M:g} x {SOLE_WIDTH_M:g} x {SOLE_THICKNESS_M:g} m"
+    if not has_sole_body(geometry.ankle.kind):
+        return [f"  The shank carries a {size} "
+                "aluminium sole plate with a compliant hydroelastic contact box."]
+    a = geometry.ankle
+    return [
+        f"  Sprung ankle: a {size} aluminium sole plate with a compliant hydroelastic",
+        "  contact box is the body <leg>_sole (frame S: origin at the plate's centroid, x",
+        "  along it), on the revolute joint <leg>_ankle at M (angle 0 where a rigid ankle",
+        "  holds the sole, + dorsiflexion): spring "
+        f"{a.stiffness_Nm_rad:g} N m/rad to {a.neutral_angle_rad:g} rad, damping "
+        f"{a.damping_Nm_s_rad:g} N m s/rad,",
+        f"  stops (joint limits) [{a.lower_stop_rad:g}, {a.upper_stop_rad:g}] rad.",
+    ]
 
 
 def sdf_files(geometry: LegGeometry, source: str = "") -> dict[str, str]:
@@ -372,6 +427,7 @@ class Machine:
     model_instance: object
     legs: tuple
     frame_free: bool  # True when the frame translates (walking)
+    ankle_kind: str = "rigid"  # the geometry's ankle.kind: "sprung" adds each leg's sole body
 
     def body(self, name):
         return self.plant.GetBodyByName(name, self.model_instance)
@@ -404,9 +460,16 @@ def add_machine(builder_or_plant, geometry: LegGeometry, *, legs=LEGS, closure="
                                       carriage.body_frame(), [1.0, 0.0, 0.0]))
         plant.AddJoint(PrismaticJoint("frame_z", carriage.body_frame(),
                                       frame.body_frame(), [0.0, 0.0, 1.0]))
+    if has_sole_body(geometry.ankle.kind) and plant.time_step() == 0.0:
+        # Drake enforces joint limits in discrete mode only and warns about every
+        # continuous plant that has some.  The continuous plants are the frame-fixed
+        # analyses, which hold the ankle at its neutral angle inside its stops.
+        for leg in legs:
+            ankle = plant.GetJointByName(f"{leg}_{ANKLE_JOINT[0]}", instance)
+            ankle.set_position_limits([-np.inf], [np.inf])
     if finalize:
         plant.Finalize()
-    return Machine(plant, scene_graph, instance, tuple(legs), frame_free)
+    return Machine(plant, scene_graph, instance, tuple(legs), frame_free, geometry.ankle.kind)
 
 
 def build_plant(geometry: LegGeometry, *, legs=LEGS, closure="ball", frame_free=False,

@@ -67,8 +67,8 @@ import math
 
 import numpy as np
 
-from exodrake.dynamics.inverse_dynamics import JOINTS
-from exodrake.machine.topology import BODY_NAMES
+from exodrake.dynamics.inverse_dynamics import joint_table
+from exodrake.machine.topology import body_names as machine_body_names, sole_body
 
 #: Largest momentum-balance residual of any body, relative to the largest pin
 #: force of the run [-].
@@ -100,7 +100,7 @@ class JointLoadModel:
     distal: np.ndarray  # (25,) body column of the distal body
     cut_body: dict  # cut name -> body column that defines it (JL2)
     recorded_bodies: tuple  # body columns whose accelerations are kept every step
-    contact_body: dict  # leg -> body column of its shank (carries the sole)
+    contact_body: dict  # leg -> body column of the body carrying its sole
     gravity_m_s2: float
     #: The tree, for the bodies' accelerations (:func:`body_accelerations_W`):
     #: body columns parents first; each one's parent column (-1: the frame, which
@@ -149,9 +149,10 @@ def build_joint_load_model(plant, machine, context) -> JointLoadModel:
     patient's masses (parameters) and a configuration."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
+    JOINTS = joint_table(machine.ankle_kind)
     names = tuple(j[0] for j in JOINTS)
     kinds = tuple(j[3] for j in JOINTS)
-    body_names = BODY_NAMES
+    body_names = machine_body_names(machine.ankle_kind)
     col = {n: k for k, n in enumerate(body_names)}
     bodies = [machine.body(n) for n in body_names]
     proximal = np.array([col.get(j[1], -1) for j in JOINTS])
@@ -178,7 +179,7 @@ def build_joint_load_model(plant, machine, context) -> JointLoadModel:
                              "the link-frame read-out assumes it is not")
         tree_names.append(name)
         tree_port.append(int(joint.index()))
-    contact = {leg: col[f"{leg}_shank_LKM"] for leg in machine.legs}
+    contact = {leg: col[f"{leg}_{sole_body(machine.ankle_kind)}"] for leg in machine.legs}
     masses = np.array(masses)
     tree_order, parent, p_PJ, p_BJ = _tree_of(plant, bodies, col, context)
     frame_v = tuple(plant.GetJointByName(n).velocity_start() for n in ("frame_x", "frame_z"))

@@ -34,6 +34,8 @@ from exodrake.walking.joint_loads import MOVING_AVERAGE_WINDOW_S, robust_figures
 from exodrake.walking.pin_force_recorder import (ROUTE_AGREEMENT_TOLERANCE,
                                               SHAFT_TORQUE_AGREEMENT_TOLERANCE)
 from exodrake.walking.config import BALL_GAP_TOLERANCE_M
+from exodrake.walking.sole_figures import (ankle_energy_terms_J, ankle_figures,
+                                           sole_pitch_range_in_stance_deg)
 
 if TYPE_CHECKING:
     from exodrake.results.limits import Limits
@@ -136,12 +138,16 @@ class EnergyBudget:
 
 
 def energy_budget(result: WalkResult) -> EnergyBudget:
+    """The budget; a sprung ankle's springs' energy and dampers' work
+    (:func:`exodrake.walking.sole_figures.ankle_energy_terms_J`) are in it, both zero
+    on a rigid ankle."""
     dke = float(result.kinetic_energy_J[-1] - result.initial_kinetic_energy_J)
     dpe = float(result.potential_energy_J[-1] - result.initial_potential_energy_J)
     w_s, w_h, w_c = (float(result.shaft_work_J[-1]), float(result.harness_work_J[-1]),
                      float(result.contact_work_J[-1]))
-    residual = w_s + w_h + w_c - dke - dpe
-    flowed = abs(w_s) + abs(w_h) + abs(w_c)
+    d_spring, w_damper = ankle_energy_terms_J(result, result.ankle)
+    residual = w_s + w_h + w_c + w_damper - dke - dpe - d_spring
+    flowed = abs(w_s) + abs(w_h) + abs(w_c) + abs(w_damper)
     return EnergyBudget(w_s, w_h, w_c, dke, dpe, residual,
                         residual / flowed if flowed > 0 else math.nan)
 
@@ -165,6 +171,16 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
     peaks = joint_peaks(result)
     p_max = {leg: float(result.contact_peak_pressure_Pa[leg].max()) for leg in LEGS}
     budget = energy_budget(result)
+    threshold = CONTACT_THRESHOLD_FRACTION * result.weight_carried_N
+    in_contact = {leg: result.contact_F_W[leg][:, 2] > threshold for leg in LEGS}
+    sole = {"sole_pitch_range_in_stance_deg": {
+        leg: sole_pitch_range_in_stance_deg(result.sole_pitch_rad[leg], in_contact[leg])
+        for leg in LEGS}}
+    if result.ankle_angle_rad:
+        d_spring, w_damper = ankle_energy_terms_J(result, result.ankle)
+        sole["ankle"] = ankle_figures(result, result.ankle, in_contact)
+        sole["ankle"].update({"spring_energy_change_J": d_spring,
+                              "damper_work_J": w_damper})
     # Vertical impulse balance over whole revolutions after the first.
     later = np.zeros_like(result.time_s, dtype=bool)
     for w in windows[1:]:
@@ -218,6 +234,7 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
         "time_steps_taken": result.steps_taken,
         "checks": _walk_checks(result, budget, mean_fz),
         "paper": paper,
+        **sole,
     }
 
 
@@ -288,7 +305,7 @@ def joint_peaks(result: WalkResult) -> dict:
     loads = result.joint_loads
     window = max(1, int(round(MOVING_AVERAGE_WINDOW_S / result.time_step_s)))
     out = {}
-    for j, name in enumerate(JOINT_NAMES):
+    for j, name in enumerate(loads.peak):  # the model's joints, JOINT_NAMES' order
         peak = dict(loads.peak[name])
         if loads.step_time_s.size:
             peak.update(robust_figures(loads.step_time_s,

@@ -34,6 +34,9 @@ class JointLoads:
     step_crank_torque_Nm: np.ndarray
     step_contact_normal_N: dict
     step_crank_speed_rad_s: np.ndarray | None  # the shaft joint's speed every step [rad/s]
+    #: Per leg, a sprung ankle's torque on the sole from the shank about the
+    #: ankle's axis every step (Newton-Euler of the sole) [N m]; {} on a rigid ankle.
+    step_ankle_torque_Nm: dict
     row_F_W: np.ndarray  # (rows, 25, 3) at the rows of the result (Newton-Euler) [N]
     row_F_link: np.ndarray  # (rows, 25, 3) [N]
     #: (rows, 17, 6) every body's spatial acceleration [alpha; a_Bo] in W at the
@@ -103,6 +106,7 @@ class JointLoadRecorder:
         self.size = int(chunk_steps)
         self.n = 0  # steps buffered
         self._q_before = np.array(initial_q, dtype=float)  # before the chunk's first step
+        self.initial_q = self._q_before.copy()  # before the run's first step
         self._v_before = np.array(initial_v, dtype=float)
         self.x = np.zeros((self.size, nq + nv))  # [q; v] after each step
         self.tau_c = np.zeros((self.size, nv))
@@ -113,6 +117,7 @@ class JointLoadRecorder:
         self._times, self._mags, self._rows_W, self._rows_L, self._rows_A = [], [], [], [], []
         # Every step's actuation, crank speed and the soles' normal forces.
         self._step_u, self._step_speed, self._step_normal = [], [], {}
+        self._step_ankle = {}  # leg -> a sprung ankle's torque every step, chunk by chunk
         self._rows_x0 = []  # (rows, nq + nv): the state at the start of each row's step
         self._row_index = []  # global step index of every row flushed
         self._port_rows = []  # the rows (indices into the rows) where the port was read
@@ -159,7 +164,8 @@ class JointLoadRecorder:
         v0 = np.vstack([self._v_before[None, :], v[:-1]])
         vdot = (v - v0) / self.dt
         self._q_before, self._v_before = q[-1].copy(), v[-1].copy()
-        F_W, tau, soles = newton_euler_step_loads(m, self.ne, q0, v0, vdot, self.tau_c[:n])
+        F_W, tau, soles, ankles = newton_euler_step_loads(m, self.ne, q0, v0, vdot,
+                                                          self.tau_c[:n])
         # The shaft's joint axis is -y: the actuation u about it is -u about +y.
         u = -self.u[:n]
         self._u_diff = max(self._u_diff, float(np.max(np.abs(tau - u))))
@@ -193,6 +199,8 @@ class JointLoadRecorder:
             self._step_speed.append(v[:, self.crank_v].copy())
         for leg, (_, _, Fz) in soles.items():
             self._step_normal.setdefault(leg, []).append(Fz)
+        for leg, tau_ankle in ankles.items():
+            self._step_ankle.setdefault(leg, []).append(tau_ankle)
         # The rows: the Newton-Euler forces (reported) and, where the port was
         # read, Drake's route: its tree joints, the cuts by (JL2), all at the
         # step's start state (where the discrete plant computes them).
@@ -264,6 +272,8 @@ class JointLoadRecorder:
             else None,
             step_contact_normal_N={leg: cat(parts, (0,))
                                    for leg, parts in self._step_normal.items()},
+            step_ankle_torque_Nm={leg: cat(parts, (0,))
+                                  for leg, parts in self._step_ankle.items()},
             row_F_W=cat(self._rows_W, (0, nj, 3)), row_F_link=cat(self._rows_L, (0, nj, 3)),
             row_A_W=cat(self._rows_A, (0, len(self.m.body_names), 6)),
             peak=peak, cube_rotation_sum=np.array(self.cube).reshape(-1, nj),

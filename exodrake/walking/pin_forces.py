@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+from exodrake.machine.topology import ANKLE_JOINT, SOLE, has_sole_body
 from exodrake.walking.joint_loads import JointLoadModel, tree_kinematics
 
 
@@ -47,8 +48,10 @@ class NewtonEulerModel:
     p_AP_A_m: np.ndarray  # (n_cut, 3) each closure's point on its proximal body A
     p_BQ_B_m: np.ndarray  # (n_cut, 3) ... and on its distal body B
     frame_q_index: tuple  # position indices of frame_x, frame_z
-    #: Per leg: (shank column, thigh column, knee velocity index, hip velocity
-    #: index): the contact wrench on the shank from the generalized contact forces.
+    #: Per leg: (column of the body carrying the sole, its parent's column, the
+    #: velocity indices of their joints): the shank, thigh, knee and hip on a
+    #: rigid ankle; the sole, shank, ankle and knee on a sprung one.  The contact
+    #: wrench on that body comes from the generalized contact forces.
     contact_path: dict
     shaft_column: int
     #: Constant parts of the solve (translational equations, module docstring NE1).
@@ -61,6 +64,9 @@ class NewtonEulerModel:
     #: solved before (the system is block triangular, one 2 x 2 block per cut);
     #: the shaft's equation then gives its torque.  None: solve densely.
     plan: tuple | None = None
+    #: A sprung ankle's torque unknowns, per leg: (sole column, shank column), in
+    #: the columns after the shaft torque of (NE2).  Empty on a rigid ankle.
+    ankles: dict = dataclasses.field(default_factory=dict)
 
 
 def build_newton_euler_model(plant, machine, context, model: JointLoadModel,
@@ -103,23 +109,34 @@ def build_newton_euler_model(plant, machine, context, model: JointLoadModel,
         for b, s in ((model.distal[j], 1.0), (model.proximal[j], -1.0)):
             C[2 * b, 2 * k] = C[2 * b + 1, 2 * k + 1] = s
     T_inv = np.linalg.inv(T)
-    plan = _block_plan(model, by_body, cut, T_inv @ C, col["shaft"])
-    path = {leg: (col[f"{leg}_shank_LKM"], col[f"{leg}_thigh_FGL"],
-                  machine.joint(f"{leg}_knee").velocity_start(),
-                  machine.joint(f"{leg}_hip").velocity_start()) for leg in machine.legs}
+    sprung = has_sole_body(machine.ankle_kind)
+    ankles = {leg: (col[f"{leg}_{SOLE}"], col[f"{leg}_shank_LKM"]) for leg in machine.legs} \
+        if sprung else {}
+    plan = _block_plan(model, by_body, cut, T_inv @ C, col["shaft"],
+                       {sole for sole, _ in ankles.values()})
+    carrier, parent, joint, parent_joint = (
+        (SOLE, "shank_LKM", ANKLE_JOINT[0], "knee") if sprung
+        else ("shank_LKM", "thigh_FGL", "knee", "hip"))
+    path = {leg: (col[f"{leg}_{carrier}"], col[f"{leg}_{parent}"],
+                  machine.joint(f"{leg}_{joint}").velocity_start(),
+                  machine.joint(f"{leg}_{parent_joint}").velocity_start())
+            for leg in machine.legs}
     return NewtonEulerModel(
         I_cm_y_kg_m2=np.array(I_y), p_AP_A_m=np.array(p_AP, dtype=float),
         p_BQ_B_m=np.array(p_BQ, dtype=float),
         frame_q_index=tuple(plant.GetJointByName(n).position_start()
                             for n in ("frame_x", "frame_z")),
         contact_path=path, shaft_column=col["shaft"], tree_joints=by_body, cut_joints=cut,
-        T_inv=T_inv, K=T_inv @ C, plan=plan)
+        T_inv=T_inv, K=T_inv @ C, plan=plan, ankles=ankles)
 
 
-def _block_plan(model: JointLoadModel, tree_joints, cut_joints, K, shaft: int):
+def _block_plan(model: JointLoadModel, tree_joints, cut_joints, K, shaft: int,
+                soles: set = frozenset()):
     """:attr:`NewtonEulerModel.plan` from the structure of (NE2): which cut
     components each body's moment equation holds (its own cuts, and through
-    F_tree = F0 - K F_cut those its tree joints' forces depend on)."""
+    F_tree = F0 - K F_cut those its tree joints' forces depend on).  A sprung
+    ankle's sole (``soles``) holds no cut: its equation gives the ankle torque
+    before the plan starts (:func:`_solve_moments`)."""
     nb, n_cut = len(model.body_names), len(cut_joints)
     holds = [set() for _ in range(nb)]
     tree_slot = {int(j): t for t, j in enumerate(tree_joints)}
@@ -134,7 +151,7 @@ def _block_plan(model: JointLoadModel, tree_joints, cut_joints, K, shaft: int):
                 t = tree_slot[j]
                 holds[b] |= {c for c in range(n_cut)
                              if K[2 * t, 2 * c: 2 * c + 2].any() or K[2 * t + 1, 2 * c: 2 * c + 2].any()}
-    solved, used, plan = set(), {shaft}, []
+    solved, used, plan = set(), {shaft} | set(soles), []
     while len(solved) < n_cut:
         open_rows = {b: holds[b] - solved for b in range(nb) if b not in used}
         step = None
@@ -206,7 +223,7 @@ def _moment_system(model: JointLoadModel, ne: NewtonEulerModel, k: dict, cx: np.
                 oz[b] - sin_t[b] * p[0] + cos_t[b] * p[2])
 
     n_cut = len(ne.cut_joints)
-    S = np.zeros((nb, 2 * n_cut + 1, n))
+    S = np.zeros((nb, 2 * n_cut + 1 + len(ne.ankles), n))
     rhs = rhs_r.copy()
     tree_slot = {int(j): t for t, j in enumerate(ne.tree_joints)}
     cut_slot = {int(j): c for c, j in enumerate(ne.cut_joints)}
@@ -232,6 +249,10 @@ def _moment_system(model: JointLoadModel, ne: NewtonEulerModel, k: dict, cx: np.
             for col in np.flatnonzero((Kx != 0.0) | (Kz != 0.0)):
                 S[b, col] -= sign * (Kx[col] * rz - Kz[col] * rx)
     S[ne.shaft_column, 2 * n_cut] = 1.0
+    # A sprung ankle's torque about +y: on the sole from the shank, and back.
+    for i, (sole, shank) in enumerate(ne.ankles.values()):
+        S[sole, 2 * n_cut + 1 + i] = 1.0
+        S[shank, 2 * n_cut + 1 + i] = -1.0
     return S, rhs
 
 
@@ -239,12 +260,16 @@ def _solve_moments(ne: NewtonEulerModel, S: np.ndarray, rhs: np.ndarray) -> np.n
     """[F_cut; tau] (n, 2 n_cut + 1) of S [F_cut; tau] = rhs, S body-major
     (17, 2 n_cut + 1, n), rhs (17, n): block by block along ``ne.plan`` (one
     2 x 2 block per cut, Cramer's rule, then the shaft's equation for its
-    torque), or densely without a plan."""
+    torque), or densely without a plan.  A sprung ankle's sole balances its
+    ankle torque alone (the sole has no cut), so the ankles come first."""
     if ne.plan is None:
         return np.linalg.solve(S.transpose(2, 0, 1), rhs.T[..., None])[..., 0]
     n_cut = len(ne.cut_joints)
-    x = np.zeros((2 * n_cut + 1, rhs.shape[1]))
+    x = np.zeros((S.shape[1], rhs.shape[1]))
     done = []
+    for i, (sole, _) in enumerate(ne.ankles.values()):
+        x[2 * n_cut + 1 + i] = rhs[sole]
+        done.append(2 * n_cut + 1 + i)
     for a, b, c in ne.plan:
         ra, rb = rhs[a].copy(), rhs[b].copy()
         for col in done:
@@ -266,17 +291,19 @@ def newton_euler_joint_forces(model: JointLoadModel, ne: NewtonEulerModel, q0: n
     """Every joint's force at n time steps from vectors alone: (F_W (n, 25, 3) on
     the distal body from the proximal, in W [N]; the shaft torque on the shaft
     about +y (n,) [N m]).  :func:`newton_euler_step_loads` with the soles' wrenches."""
-    F_W, tau, _ = newton_euler_step_loads(model, ne, q0, v0, vdot, tau_contact)
+    F_W, tau, _, _ = newton_euler_step_loads(model, ne, q0, v0, vdot, tau_contact)
     return F_W, tau
 
 
 def newton_euler_step_loads(model: JointLoadModel, ne: NewtonEulerModel, q0: np.ndarray,
                             v0: np.ndarray, vdot: np.ndarray, tau_contact: np.ndarray
-                            ) -> tuple[np.ndarray, np.ndarray, dict]:
+                            ) -> tuple[np.ndarray, np.ndarray, dict, dict]:
     """Every joint's force at n time steps from vectors alone: (F_W (n, 25, 3) on
     the distal body from the proximal, in W [N]; the shaft torque on the shaft
     about +y (n,) [N m]; per leg the floor's wrench on the sole (M_y [N m], F_x,
-    F_z [N]) in W, each (n,), from the generalized contact forces).
+    F_z [N]) in W, each (n,), from the generalized contact forces; per leg a
+    sprung ankle's torque on the sole from the shank about the ankle's axis -y
+    (n,) [N m]: spring, damper and stop together, {} on a rigid ankle).
 
     Each step from its start state (q0, v0) with vdot = (v+ - v0) / dt and the
     step's generalized contact forces (n, nv): what Drake's discrete plant uses
@@ -329,7 +356,8 @@ def newton_euler_step_loads(model: JointLoadModel, ne: NewtonEulerModel, q0: np.
     F_W = np.zeros((n, nj, 3))
     F_W[:, ne.tree_joints, 0], F_W[:, ne.tree_joints, 2] = F_tree[:, 0::2], F_tree[:, 1::2]
     F_W[:, ne.cut_joints, 0], F_W[:, ne.cut_joints, 2] = F_cut[:, 0::2], F_cut[:, 1::2]
-    return F_W, x[:, 2 * n_cut], wrenches
+    ankle_Nm = {leg: -x[:, 2 * n_cut + 1 + i] for i, leg in enumerate(ne.ankles)}
+    return F_W, x[:, 2 * n_cut], wrenches, ankle_Nm
 
 
 class LoopGaps:

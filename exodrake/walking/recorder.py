@@ -48,8 +48,9 @@ from exodrake.walking.joint_loads import (MomentumBalance, build_joint_load_mode
 from exodrake.walking.pin_force_recorder import JointLoadRecorder, JointLoads
 from exodrake.walking.pin_forces import LoopGaps, build_newton_euler_model
 from exodrake.machine.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, SOLE_WIDTH_M,
-                                      link_local_points, sole_pose)
+                                      link_local_points, sole_mount)
 from exodrake.model.loop_kinematics import loop_cut_points
+from exodrake.machine.topology import ANKLE_JOINT, has_sole_body
 from exodrake.walking.row_kinematics import RowKinematics
 
 
@@ -63,8 +64,12 @@ class Probe:
         local = link_local_points(walker.geometry)
         uv = local["shank_LKM"]["M"]
         self.p_L9M = np.array([uv[0], 0.0, uv[1]])
-        self.p_L9So, self.sole_pitch = sole_pose(walker.geometry)
+        # The body that carries the sole (the shank, or a sprung ankle's sole), and
+        # the sole frame S in it: every sole point is read on that body.
+        carrier, self.p_BSo, self.sole_pitch = sole_mount(walker.geometry)
+        self.sole_carrier = carrier
         self.shank = {leg: machine.body(f"{leg}_shank_LKM") for leg in machine.legs}
+        self.sole_body = {leg: machine.body(f"{leg}_{carrier}") for leg in machine.legs}
         self.thigh = {leg: machine.body(f"{leg}_thigh_FGL") for leg in machine.legs}
         self.hip = {leg: machine.joint(f"{leg}_hip") for leg in machine.legs}
         self.knee = {leg: machine.joint(f"{leg}_knee") for leg in machine.legs}
@@ -76,21 +81,27 @@ class Probe:
         self.cuts = loop_cut_points(machine, walker.geometry)
         R = y_rotation(self.sole_pitch)
         hx, hy, hz = SOLE_LENGTH_M / 2, SOLE_WIDTH_M / 2, SOLE_THICKNESS_M / 2
-        self.sole_corners_L9 = np.array([self.p_L9So + R @ np.array([sx * hx, sy * hy, -hz])
-                                         for sx in (-1, 1) for sy in (-1, 1)])
+        self.sole_corners_B = np.array([self.p_BSo + R @ np.array([sx * hx, sy * hy, -hz])
+                                        for sx in (-1, 1) for sy in (-1, 1)])
         self.geometry_body = {gid: leg for leg, gid in walker.sole_geometry_ids.items()}
 
     def pose(self, ctx, body):
         return self.plant.EvalBodyPoseInWorld(ctx, body)
 
     def sole_lowest_z_m(self, ctx, leg) -> float:
-        X = self.pose(ctx, self.shank[leg])
-        return float(np.min((X.rotation().matrix() @ self.sole_corners_L9.T)[2]
+        X = self.pose(ctx, self.sole_body[leg])
+        return float(np.min((X.rotation().matrix() @ self.sole_corners_B.T)[2]
                             + X.translation()[2]))
 
     def shank_motion(self, ctx, leg) -> tuple:
         """(X_WL9, V_WL9): the pose and spatial velocity of the leg's shank L9 in W."""
         body = self.shank[leg]
+        return self.pose(ctx, body), self.plant.EvalBodySpatialVelocityInWorld(ctx, body)
+
+    def sole_motion(self, ctx, leg) -> tuple:
+        """(X_WB, V_WB) of the body B carrying the leg's sole (the shank, or a sprung
+        ankle's sole), whose points are at :attr:`p_BSo` and :attr:`sole_corners_B`."""
+        body = self.sole_body[leg]
         return self.pose(ctx, body), self.plant.EvalBodySpatialVelocityInWorld(ctx, body)
 
     @staticmethod
@@ -238,6 +249,23 @@ class WalkResult:
     run_wall_time_s: float = math.nan
     #: recorder_wall_time_s by kind: "step", "row", "assembly" [s].
     recorder_wall_time_by_kind_s: dict = dataclasses.field(default_factory=dict)
+    #: Per leg, the sole frame S's pitch in W at the rows, counter-clockwise in x-z
+    #: (about -y), zero where S is level [rad].
+    sole_pitch_rad: dict = dataclasses.field(default_factory=dict)
+    #: Per leg, a sprung ankle's angle [rad] and rate [rad/s] at the rows (the
+    #: state after the row's step) and at the start of the row's step, and its
+    #: torque on the sole about the ankle's axis in the row's step (Newton-Euler
+    #: of the sole, :func:`exodrake.walking.pin_forces.newton_euler_step_loads`)
+    #: [N m]; {} on a rigid ankle.
+    ankle_angle_rad: dict = dataclasses.field(default_factory=dict)
+    ankle_rate_rad_s: dict = dataclasses.field(default_factory=dict)
+    ankle_angle_step_start_rad: dict = dataclasses.field(default_factory=dict)
+    ankle_torque_Nm: dict = dataclasses.field(default_factory=dict)
+    #: Per leg, a sprung ankle's angle before the first step [rad] and its rate
+    #: after every step [rad/s] (the damper's work).
+    ankle_initial_angle_rad: dict = dataclasses.field(default_factory=dict)
+    ankle_step_rate_rad_s: dict = dataclasses.field(default_factory=dict)
+    ankle: object = None  # the geometry's exodrake.machine.geometry.Ankle
 
     @property
     def real_time_factor(self) -> float:
@@ -465,14 +493,13 @@ class WalkRecorder:
         A_rows = recorded.row_A_W[:n]
         balance, inputs = self._momentum_balance(recorded, n, contact, peak_force)
         # The rows' kinematics from their states; the points' accelerations from
-        # the shank's (JL3): a_WP = a_WL9o + alpha x p + w x (w x p), p = R_WL9 p_L9P.
+        # the body's (JL3): a_WP = a_WBo + alpha x p + w x (w x p), p = R_WB p_BP.
         tree = self.kinematics.tree(X)
         points = self.kinematics.points(q, v, tree)
         ke, pe = self.kinematics.energies_J(q, v, tree)
-        col = self.kinematics.shank
         accel = {}
         for (leg, p), (_, _, r, w) in points.items():
-            A = A_rows[:, col[leg]]
+            A = A_rows[:, self.kinematics.point_body[p][leg]]
             accel[(leg, p)] = A[:, 3:] + np.cross(A[:, :3], r) + np.cross(w, np.cross(w, r))
         slip = self.slip_speeds_m_s(0, n)
         steps = np.array(self._row_step, dtype=int)
@@ -507,6 +534,22 @@ class WalkRecorder:
             total_mass_kg=walker.total_mass_kg, upper_body_mass_kg=upper_body_mass_kg,
             time_step_s=self.dt, steps_taken=steps_taken, wall_time_s=wall_time_s)
         self._spent("assembly", t0)
+        out.ankle = walker.geometry.ankle
+        out.sole_pitch_rad = {
+            leg: -(tree["theta"][self.kinematics.sole[leg]] + probe.sole_pitch)
+            for leg in walker.machine.legs}
+        if has_sole_body(walker.machine.ankle_kind):
+            q_start, _ = self.loads.row_start_states()
+            v_steps = self.loads.step_velocities()
+            for leg in walker.machine.legs:
+                joint = walker.machine.joint(f"{leg}_{ANKLE_JOINT[0]}")
+                iq, iv = joint.position_start(), joint.velocity_start()
+                out.ankle_angle_rad[leg] = q[:, iq].copy()
+                out.ankle_rate_rad_s[leg] = v[:, iv].copy()
+                out.ankle_angle_step_start_rad[leg] = q_start[:n, iq].copy()
+                out.ankle_torque_Nm[leg] = recorded.step_ankle_torque_Nm[leg][steps].copy()
+                out.ankle_initial_angle_rad[leg] = float(self.loads.initial_q[iq])
+                out.ankle_step_rate_rad_s[leg] = v_steps[:, iv].copy()
         out.recorder_wall_time_s = self.seconds
         out.recorder_wall_time_by_kind_s = dict(self.seconds_by)
         return out

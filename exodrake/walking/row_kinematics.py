@@ -27,11 +27,17 @@ class RowKinematics:
         self.g = model.gravity_m_s2
         col = {n: k for k, n in enumerate(model.body_names)}
         self.shank = {leg: col[f"{leg}_shank_LKM"] for leg in walker.machine.legs}
+        #: Each leg's body carrying the sole (the shank, or a sprung ankle's sole).
+        self.sole = {leg: col[f"{leg}_{probe.sole_carrier}"] for leg in walker.machine.legs}
         #: Each shank origin's (constant) y in W [m]: the legs' planes.
         self.shank_y_m = {leg: float(plant.EvalBodyPoseInWorld(
             ctx, walker.machine.body(f"{leg}_shank_LKM")).translation()[1])
             for leg in walker.machine.legs}
-        self.p_L9 = {"M": probe.p_L9M, "sole": probe.p_L9So}
+        #: The points read, each on its body: the foot point M on the shank, the
+        #: sole's centre on the body carrying it; name -> leg -> body column, and
+        #: name -> its position in that body's frame [m].
+        self.point_body = {"M": self.shank, "sole": self.sole}
+        self.p_B = {"M": probe.p_L9M, "sole": probe.p_BSo}
         moving = set(model.body_port_index)
         W, q0 = plant.world_frame(), plant.GetPositions(ctx)
         self.q0 = q0.copy()
@@ -68,14 +74,16 @@ class RowKinematics:
         return self._tree(x[:, :self.nq], x[:, self.nq:])
 
     def points(self, q: np.ndarray, v: np.ndarray, k: dict | None = None) -> dict:
-        """(leg, "M" | "sole") -> (p_WP (n, 3) [m], v_WP (n, 3) [m/s], p_L9P in W
-        (n, 3) [m], w_WL9 (n, 3) [rad/s]) at states (q, v) (n, nq / nv); ``k``
-        their :meth:`tree`, if already computed."""
+        """(leg, "M" | "sole") -> (p_WP (n, 3) [m], v_WP (n, 3) [m/s], p_BP in W
+        (n, 3) [m], w_WB (n, 3) [rad/s]) at states (q, v) (n, nq / nv), B the
+        point's body (:attr:`point_body`); ``k`` their :meth:`tree`, if already
+        computed."""
         k = self._tree(q, v) if k is None else k
         out = {}
-        for leg, b in self.shank.items():
-            c, s_, w = k["cos"][b], k["sin"][b], k["w"][b]
-            for name, p in self.p_L9.items():
+        for leg in self.shank:
+            for name, p in self.p_B.items():
+                b = self.point_body[name][leg]
+                c, s_, w = k["cos"][b], k["sin"][b], k["w"][b]
                 r = np.zeros((q.shape[0], 3))
                 r[:, 0], r[:, 1], r[:, 2] = c * p[0] + s_ * p[2], p[1], -s_ * p[0] + c * p[2]
                 pos, vel, omega = r.copy(), np.zeros_like(r), np.zeros_like(r)
@@ -89,10 +97,11 @@ class RowKinematics:
         return out
 
     def slip_speeds_m_s(self, k: dict, leg: str, p_W: np.ndarray) -> np.ndarray:
-        """Horizontal speed [m/s] of the shank points at ``p_W`` (m, 3) [m] in W,
+        """Horizontal speed [m/s] of the sole's points at ``p_W`` (m, 3) [m] in W,
         at the m states of :meth:`tree` ``k``: |(v_x, v_y)| of
-        v_WL9o + w x (p - p_WL9o) (v_y = 0: the machine moves in the x-z plane)."""
-        b = self.shank[leg]
+        v_WBo + w x (p - p_WBo), B the body carrying the sole (v_y = 0: the machine
+        moves in the x-z plane)."""
+        b = self.sole[leg]
         return np.abs(k["vx"][b] + k["w"][b] * (p_W[:, 2] - k["oz"][b]))
 
     def energies_J(self, q: np.ndarray, v: np.ndarray, k: dict | None = None

@@ -333,13 +333,13 @@ def test_row_kinematics_match_drakes_queries(leg):
         assert ke[i] == pytest.approx(plant.CalcKineticEnergy(ctx), rel=1e-12)
         assert pe[i] == pytest.approx(gravity_potential_energy_J(plant, ctx), rel=1e-12)
         for (leg_, name), (p, v, _, _) in points.items():
-            motion = probe.shank_motion(ctx, leg_)
+            motion = (probe.shank_motion if name == "M" else probe.sole_motion)(ctx, leg_)
             p_W, v_W = probe.point_motion_W(motion, probe.p_L9M if name == "M"
-                                            else probe.p_L9So)
+                                            else probe.p_BSo)
             assert np.max(np.abs(p[i] - p_W)) <= 1e-12
             assert np.max(np.abs(v[i] - v_W)) <= 1e-12 * max(1.0, np.max(np.abs(v_W)))
         # The slip speed at the sole's centre: |v_x| there (the plane's v_y = 0).
         p_sole = points[("left", "sole")][0][i]
         slip = kin.slip_speeds_m_s(kin.tree(x[None, :]), "left", p_sole[None, :])[0]
-        v = probe.point_velocity_W(ctx, "left", probe.p_L9So)
+        v = probe.point_motion_W(probe.sole_motion(ctx, "left"), probe.p_BSo)[1]
         assert slip == pytest.approx(np.hypot(v[0], v[1]), rel=1e-12)

@@ -1,0 +1,115 @@
+"""The sole's and a sprung ankle's figures of a walk: how far the sole turns
+while it carries load, the ankle's angle against its stops, its torque by two
+routes, and the spring's and damper's share of the work-energy budget.
+
+Stage 5 (simulation), figures.  Pure functions of a
+:class:`~exodrake.walking.recorder.WalkResult` and the geometry's
+:class:`~exodrake.machine.geometry.Ankle`.
+
+The ankle's torque, two routes
+------------------------------
+Newton-Euler of the sole body (its mass, acceleration and the floor's wrench,
+:func:`exodrake.walking.pin_forces.newton_euler_step_loads`) gives the torque the
+shank puts on the sole about the ankle axis in each step: spring, damper and,
+at a stop, the stop's.  Off the stops it must be the spring-damper law of the
+joint alone, as Drake's discrete plant applies it in a step from (q0, v0) to
+(q+, v+): the spring at the step's start, the damper on the step's end rate
+(SAP treats joint damping implicitly)::
+
+    tau_law = -k (q0 - q_n) - c v+                                        (A1)
+
+The residual (largest |tau_NE - tau_law| over the rows off the stops, relative to
+the largest |tau_NE|) is the check.
+
+The energy the ankle holds and dissipates
+-----------------------------------------
+The spring's energy E_s = k (q - q_n)^2 / 2 (A2) and the damper's work
+W_d = -sum c v+^2 dt over the steps (A3) belong in the work-energy budget beside
+the shaft, harness and contact work; the stops' impacts dissipate what is left.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Rows closer to a stop than this are "at the stop": there the stop's torque adds
+#: to (A1) [rad] (SAP's limit constraint lets the angle pass its limit by a little).
+AT_STOP_MARGIN_RAD = 2.0e-3
+
+
+def stance_phases(in_contact: np.ndarray) -> list:
+    """(start, stop) index pairs of the contiguous runs of True in ``in_contact``."""
+    c = np.concatenate([[False], np.asarray(in_contact, bool), [False]])
+    edges = np.flatnonzero(np.diff(c.astype(int)))
+    return list(zip(edges[0::2], edges[1::2]))
+
+
+def sole_pitch_range_in_stance_deg(sole_pitch_rad: np.ndarray, in_contact: np.ndarray
+                                   ) -> float:
+    """The sole's largest rotation within one stance [deg]: over every contiguous
+    run of rows in contact, the range of the sole's pitch in W; the largest of
+    them (NaN without contact)."""
+    ranges = [float(np.ptp(sole_pitch_rad[a:b])) for a, b in stance_phases(in_contact)]
+    return math.degrees(max(ranges)) if ranges else math.nan
+
+
+def ankle_torque_law_Nm(ankle, q_start_rad: np.ndarray, rate_end_rad_s: np.ndarray
+                        ) -> np.ndarray:
+    """(A1): the spring-damper torque on the sole about the ankle axis [N m]."""
+    return (-ankle.stiffness_Nm_rad * (q_start_rad - ankle.neutral_angle_rad)
+            - ankle.damping_Nm_s_rad * rate_end_rad_s)
+
+
+def spring_energy_J(ankle, q_rad: np.ndarray) -> np.ndarray:
+    """(A2) [J]."""
+    return 0.5 * ankle.stiffness_Nm_rad * (np.asarray(q_rad) - ankle.neutral_angle_rad) ** 2
+
+
+def ankle_figures(result, ankle, in_contact: dict) -> dict:
+    """A sprung ankle's figures per leg (flat, ``<leg>_<figure>``): its angle's
+    range [deg], the share of rows at a stop [-], the largest torque on the sole
+    [N m] and the largest in stance, and (A1)'s residual off the stops [N m] and
+    relative [-]; {} on a rigid ankle."""
+    out = {}
+    for leg, q in result.ankle_angle_rad.items():
+        q0 = result.ankle_angle_step_start_rad[leg]
+        tau_ne = result.ankle_torque_Nm[leg]
+        tau_law = ankle_torque_law_Nm(ankle, q0, result.ankle_rate_rad_s[leg])
+        at_stop = ((q <= ankle.lower_stop_rad + AT_STOP_MARGIN_RAD)
+                   | (q >= ankle.upper_stop_rad - AT_STOP_MARGIN_RAD)
+                   | (q0 <= ankle.lower_stop_rad + AT_STOP_MARGIN_RAD)
+                   | (q0 >= ankle.upper_stop_rad - AT_STOP_MARGIN_RAD))
+        free = ~at_stop
+        resid = float(np.max(np.abs(tau_ne[free] - tau_law[free]))) if free.any() else math.nan
+        peak = float(np.max(np.abs(tau_ne))) if tau_ne.size else math.nan
+        stance = in_contact[leg]
+        out.update({
+            f"{leg}_angle_min_deg": math.degrees(float(np.min(q))),
+            f"{leg}_angle_max_deg": math.degrees(float(np.max(q))),
+            f"{leg}_angle_min_in_stance_deg": math.degrees(float(np.min(q[stance])))
+            if stance.any() else math.nan,
+            f"{leg}_angle_max_in_stance_deg": math.degrees(float(np.max(q[stance])))
+            if stance.any() else math.nan,
+            f"{leg}_share_of_rows_at_a_stop": float(np.mean(at_stop)),
+            f"{leg}_peak_torque_Nm": peak,
+            f"{leg}_peak_torque_in_stance_Nm": float(np.max(np.abs(tau_ne[stance])))
+            if stance.any() else math.nan,
+            f"{leg}_spring_law_residual_Nm": resid,
+            f"{leg}_spring_law_residual_relative": resid / peak if peak > 0 else math.nan,
+        })
+    return out
+
+
+def ankle_energy_terms_J(result, ankle) -> tuple[float, float]:
+    """(change of the springs' energy (A2) from the first row to the last, the
+    dampers' work (A3) over every step) [J], both legs; (0, 0) on a rigid ankle."""
+    if not result.ankle_angle_rad:
+        return 0.0, 0.0
+    d_spring = sum(float(spring_energy_J(ankle, q[-1]))
+                   - float(spring_energy_J(ankle, result.ankle_initial_angle_rad[leg]))
+                   for leg, q in result.ankle_angle_rad.items())
+    w_damper = -sum(float(np.sum(ankle.damping_Nm_s_rad * r ** 2) * result.time_step_s)
+                    for r in result.ankle_step_rate_rad_s.values())
+    return d_spring, w_damper
