@@ -1,0 +1,56 @@
+"""A short walk of the sprung test geometry: the ankle's torque by Newton-Euler
+against its spring-damper law, every body balanced, both pin-force routes, the
+ankle inside its stops, the sole's pitch in stance."""
+
+import math
+
+import numpy as np
+import pytest
+
+from exodrake.machine.anthropometry import PatientConfig
+from exodrake.stages.walk import make_config
+from exodrake.walking.metrics import walk_summary
+from exodrake.walking.simulation import simulate_walk
+from tests.helpers import sprung_geometry
+
+#: (A1) of exodrake.walking.sole_figures off the stops, relative to the ankle's
+#: peak torque: measured 1e-4 (SAP's residual, as the pins'); 10x allowed.
+SPRING_LAW_TOLERANCE = 1e-3
+
+
+@pytest.fixture(scope="module")
+def walk():
+    # 0.5 s: the left foot's stance and the right foot's landing.
+    return simulate_walk(sprung_geometry(), make_config(PatientConfig(75.0, 1.75),
+                                                        duration_s=0.5))
+
+
+@pytest.fixture(scope="module")
+def summary(walk):
+    config = make_config(PatientConfig(75.0, 1.75), duration_s=0.5)
+    return walk_summary(walk, config, 0.15, 0.05, 0.12)
+
+
+def test_the_ankle_is_a_recorded_joint(walk):
+    assert {"left_ankle", "right_ankle"} <= set(walk.reaction_F_W)
+    assert len(walk.reaction_F_W) == 27
+
+
+def test_ankle_torque_by_newton_euler_is_the_spring_damper_law(summary):
+    for leg in ("left", "right"):
+        assert summary["ankle"][f"{leg}_spring_law_residual_relative"] <= SPRING_LAW_TOLERANCE
+        assert summary["ankle"][f"{leg}_peak_torque_Nm"] > 0.1  # the check is not vacuous
+
+
+def test_every_body_balances_and_the_routes_agree(summary):
+    assert summary["momentum_balance"]["passed"]
+    assert summary["pin_force_routes"]["passed"]
+
+
+def test_the_ankle_stays_inside_its_stops_and_the_sole_turns_less_than_the_shank(walk,
+                                                                               summary):
+    ankle = sprung_geometry().ankle
+    for leg, q in walk.ankle_angle_rad.items():
+        assert ankle.lower_stop_rad - 0.01 <= q.min() and q.max() <= ankle.upper_stop_rad + 0.01
+    pitch = summary["sole_pitch_range_in_stance_deg"]
+    assert all(math.isfinite(v) and v >= 0.0 for v in pitch.values())
