@@ -54,19 +54,20 @@ class SegmentShape:
 def patient_segment_shapes(geometry, patient: PatientConfig) -> list[SegmentShape]:
     """The patient's thigh (hip F to knee L, on the thigh link), shank (knee L to
     the foot point M, on the shank link) and foot (on the sole plate, in the sole
-    frame of :func:`exodrake.machine.mass_properties.sole_pose`: foot length from the
+    frame, on the body carrying the sole, :func:`exodrake.machine.mass_properties.sole_mount`:
+    the shank, or a sprung ankle's sole; foot length from the
     anthropometric table, width 0.055 H and ankle height 0.039 H, Winter 2009
     Fig. 4.1), as :func:`exodrake.machine.anthropometry.human_segments` places them, drawn
     :data:`PATIENT_INBOARD_OFFSET_M` inboard."""
     from exodrake.machine.anthropometry import (WINTER_ANKLE_HEIGHT_PER_HEIGHT,
                                                 anthropometric_table)
-    from exodrake.machine.mass_properties import SOLE_THICKNESS_M, sole_pose
+    from exodrake.machine.mass_properties import SOLE_THICKNESS_M, sole_mount
 
     H = patient.patient_height_m
     foot_length = anthropometric_table(patient.anthropometry).foot_length_per_height * H
     ankle_h, foot_w = WINTER_ANKLE_HEIGHT_PER_HEIGHT * H, 0.055 * H
-    p_LSo, pitch = sole_pose(geometry)
-    R_LS = y_rotation(pitch)
+    carrier, p_BSo, pitch = sole_mount(geometry)
+    R_BS = y_rotation(pitch)
     out = []
     for leg in LEGS:
         y = -PATIENT_INBOARD_OFFSET_M if leg == "left" else PATIENT_INBOARD_OFFSET_M
@@ -81,8 +82,8 @@ def patient_segment_shapes(geometry, patient: PatientConfig) -> list[SegmentShap
                                     d / 2 + np.array([0.0, y, 0.0]), R, "cylinder",
                                     (radius, length)))
         centre_S = np.array([0.0, y, 0.5 * SOLE_THICKNESS_M + 0.5 * ankle_h])
-        out.append(SegmentShape(f"{leg}_patient_foot", f"{leg}_shank_LKM",
-                                p_LSo + R_LS @ centre_S, R_LS, "box",
+        out.append(SegmentShape(f"{leg}_patient_foot", f"{leg}_{carrier}",
+                                p_BSo + R_BS @ centre_S, R_BS, "box",
                                 (foot_length, foot_w, ankle_h)))
     return out
 

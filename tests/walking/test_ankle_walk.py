@@ -54,3 +54,29 @@ def test_the_ankle_stays_inside_its_stops_and_the_sole_turns_less_than_the_shank
         assert ankle.lower_stop_rad - 0.01 <= q.min() and q.max() <= ankle.upper_stop_rad + 0.01
     pitch = summary["sole_pitch_range_in_stance_deg"]
     assert all(math.isfinite(v) and v >= 0.0 for v in pitch.values())
+
+
+def test_the_animated_foot_rides_on_the_sole_body_where_the_rigid_one_is_drawn():
+    """At zero ankle angle the sole body is where the rigid ankle holds the sole,
+    so the patient's foot drawn on it must be in the same place in W (1e-12 m)."""
+    import dataclasses
+
+    from exodrake.machine.geometry import Ankle
+    from exodrake.model.plant import build_plant
+    from exodrake.walking.animation import patient_segment_shapes
+
+    sprung = sprung_geometry()
+    rigid = dataclasses.replace(sprung, ankle=Ankle())
+    patient = PatientConfig(75.0, 1.75)
+    machine = build_plant(sprung)
+    ctx = machine.plant.CreateDefaultContext()
+    where = {}
+    for geometry in (rigid, sprung):
+        for shape in patient_segment_shapes(geometry, patient):
+            if shape.name.endswith("_foot"):
+                X = machine.body(shape.body).EvalPoseInWorld(ctx)
+                where.setdefault(shape.name, []).append(
+                    (shape.body, X.multiply(np.asarray(shape.p_BoGo_B))))
+    for name, ((body_r, p_r), (body_s, p_s)) in where.items():
+        assert body_r.endswith("shank_LKM") and body_s.endswith("_sole")
+        assert np.max(np.abs(p_r - p_s)) <= 1e-12
