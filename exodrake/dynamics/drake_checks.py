@@ -20,6 +20,7 @@ import numpy as np
 
 from exodrake.dynamics.inverse_dynamics import (CrankProfile, DynamicsModel, InverseDynamicsResult, LoopMotion,
                                inverse_dynamics, solve_loop_motion)
+from exodrake.machine.topology import ANKLE_JOINT
 from exodrake.model.loop_kinematics import loop_gap_queries, loop_gaps_W
 from exodrake.machine.mass_properties import MassProperties
 from exodrake.model.plant import set_patient_masses
@@ -83,6 +84,20 @@ class ReactionPortCheck:
     worst_joint: str
 
 
+def ankle_holding_forces(model: DynamicsModel, result: InverseDynamicsResult) -> np.ndarray:
+    """(N, nv) generalized forces [N m]: each sprung ankle's torque that holds it at
+    its neutral angle (:attr:`InverseDynamicsResult.ankle_torque_Nm`) at its
+    coordinate, zeros elsewhere.  The plant's spring gives nothing at the neutral
+    angle, so a check that replays the inverse dynamics applies these beside the
+    crank torque; all zeros on a rigid ankle."""
+    plant = model.machine.plant
+    out = np.zeros((result.crank_torque_Nm.size, plant.num_velocities()))
+    for leg in model.ankle_legs:
+        index = model.machine.joint(f"{leg}_{ANKLE_JOINT[0]}").velocity_start()
+        out[:, index] = result.ankle_torque_Nm[leg]
+    return out
+
+
 def reaction_port_check(model: DynamicsModel, context, loop: LoopMotion,
                         result: InverseDynamicsResult) -> ReactionPortCheck:
     """Apply u (actuation port) and +lambda on body A at P, -lambda on body B at Q
@@ -103,6 +118,7 @@ def reaction_port_check(model: DynamicsModel, context, loop: LoopMotion,
     ctx = context.Clone()
     actuation = plant.get_actuation_input_port()
     applied = plant.get_applied_spatial_force_input_port()
+    holding = ankle_holding_forces(model, result)  # (n, nv): a sprung ankle's, else zeros
     reactions = plant.get_reaction_forces_output_port()
     tree = [(name, model.machine.joint(name)) for name in model.tree_joint_names]
     n, nv = loop.q.shape
@@ -111,6 +127,8 @@ def reaction_port_check(model: DynamicsModel, context, loop: LoopMotion,
     for i in range(n):
         plant.SetPositionsAndVelocities(ctx, np.concatenate([loop.q[i], loop.v[i]]))
         actuation.FixValue(ctx, [result.crank_torque_Nm[i]])
+        if model.ankle_legs:
+            plant.get_applied_generalized_force_input_port().FixValue(ctx, holding[i])
         for k in range(len(model.loop.cuts)):
             lam = np.array([result.lambda_W_N[i, k, 0], 0.0, result.lambda_W_N[i, k, 1]])
             forces[2 * k].F_Bq_W = SpatialForce(np.zeros(3), lam)
@@ -185,7 +203,8 @@ def simulate_feedforward(model: DynamicsModel, context, profile: CrankProfile,
 
     kp, kd = (float(g) for g in pd_gains)
     diagram, plant, machine = _feedforward_diagram(model, profile, result.crank_torque_Nm,
-                                                   dt, n_steps, duration_s, kp, kd)
+                                                   dt, n_steps, duration_s, kp, kd,
+                                                   ankle_holding_forces(model, result))
     root = diagram.CreateDefaultContext()
     plant_ctx = plant.GetMyMutableContextFromRoot(root)
     segments_on_bodies = _extra_masses_of(model, context)
@@ -232,11 +251,14 @@ def simulate_feedforward(model: DynamicsModel, context, profile: CrankProfile,
 
 
 def _feedforward_diagram(model: DynamicsModel, profile: CrankProfile, torque_Nm: np.ndarray,
-                         dt: float, n_steps: int, duration_s: float, kp: float, kd: float):
+                         dt: float, n_steps: int, duration_s: float, kp: float, kd: float,
+                         holding_Nm: np.ndarray):
     """The discrete (SAP) plant of the machine with ball closures, the crank
     torque ``torque_Nm`` (one value per step, at its midpoint) held over each
     step, and, if ``kp`` or ``kd`` > 0, Drake's PD control of the crank towards
-    the prescribed motion: (diagram, plant, machine)."""
+    the prescribed motion: (diagram, plant, machine).  A sprung ankle's holding
+    torques ``holding_Nm`` (n_steps, nv) (:func:`ankle_holding_forces`) are held
+    over each step the same way."""
     from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
     from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
     from pydrake.systems.framework import DiagramBuilder
@@ -264,6 +286,10 @@ def _feedforward_diagram(model: DynamicsModel, profile: CrankProfile, torque_Nm:
     torque = np.append(torque_Nm, torque_Nm[-1])[None, :]
     source = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, torque)))
     builder.Connect(source.get_output_port(), plant.get_actuation_input_port())
+    if model.ankle_legs:
+        held = np.vstack([holding_Nm, holding_Nm[-1:]]).T
+        hold = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, held)))
+        builder.Connect(hold.get_output_port(), plant.get_applied_generalized_force_input_port())
     if kp > 0.0 or kd > 0.0:
         fine = np.linspace(-dt, duration_s + dt, n_steps * 4 + 9)
         ref = profile.at(fine)

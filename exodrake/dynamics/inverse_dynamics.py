@@ -29,7 +29,12 @@ from ``CalcGravityGeneralizedForces``, ``B`` from ``MakeActuationMatrix`` (the
 crank ``shaft_A`` only) and ``Jc`` the x and z rows of the loop Jacobian
 (``LoopKinematics.jacobian``: d/dt of p_WP - p_WQ, P on the cut's body A
 (proximal), Q on body B (distal)).  ``[B  Jc^T]`` is 17 x 17 and square: one
-solve per sample gives the crank torque u and the 16 multipliers lambda.  Since
+solve per sample gives the crank torque u and the 16 multipliers lambda.  A
+sprung ankle (:class:`exodrake.machine.geometry.Ankle`) is held at its neutral
+angle, at rest (:class:`exodrake.model.loop_kinematics.LoopKinematics`): each
+ankle adds a coordinate and a column e_ankle to ``B``, whose unknown is the
+torque on the sole about the ankle axis that holds it there, what the spring
+must give (19 x 19).  Since
 ``Jc^T lambda`` is the generalized force of +lambda applied at P on body A and
 -lambda at Q on body B, the force of the loop joint on the distal body B from the
 proximal body A is::
@@ -94,8 +99,8 @@ import numpy as np
 from exodrake.machine.geometry import LegGeometry
 from exodrake.machine.mass_properties import MassProperties, sole_pose
 from exodrake.model.loop_kinematics import LoopKinematics
-from exodrake.machine.topology import ANKLE_JOINT, BODY_NAMES, LEG_JOINTS, LEGS, LOOP_JOINTS, \
-    TREE_JOINTS, leg_joints
+from exodrake.machine.topology import ANKLE_JOINT, LEGS, LOOP_JOINTS, SOLE, body_names, \
+    has_sole_body, machine_joints
 from exodrake.model.plant import Machine, build_plant, set_patient_masses
 
 
@@ -103,27 +108,13 @@ from exodrake.model.plant import Machine, build_plant, set_patient_masses
 #: "tree" (a revolute joint of the Drake tree; the distal body is its child) or
 #: "loop" (a cut closed by the multipliers lambda; the distal body is body B).
 #: Same names and order as exodrake.machine.topology.JOINTS.
-_LEG_ORDER = tuple(name for name, *_ in LEG_JOINTS)
-
-
 def joint_table(ankle_kind: str = "rigid") -> tuple:
     """:data:`JOINTS` of a machine with this ankle: a sprung ankle adds each leg's
     ``ankle`` (a tree joint, shank -> sole) after its knee, as
     :func:`exodrake.machine.topology.machine_joints` orders them."""
-    out = [("shaft_A", "frame", "shaft", "tree")]
-    for leg in LEGS:
-        for name, *_ in leg_joints(ankle_kind):
-            if name in TREE_JOINTS:
-                prox, dist, _ = TREE_JOINTS[name]
-                kind = "tree"
-            elif name == ANKLE_JOINT[0]:
-                prox, dist, kind = ANKLE_JOINT[1], ANKLE_JOINT[2], "tree"
-            else:
-                prox, dist, _ = LOOP_JOINTS[name]
-                kind = "loop"
-            full = [b if b in ("frame", "shaft") else f"{leg}_{b}" for b in (prox, dist)]
-            out.append((f"{leg}_{name}", full[0], full[1], kind))
-    return tuple(out)
+    return tuple((name, prox, dist, "loop" if name.startswith(prefix)
+                  and name[len(prefix):] in LOOP_JOINTS else "tree")
+                 for name, prox, dist, _, prefix in machine_joints(ankle_kind))
 
 
 JOINTS = joint_table()
@@ -191,13 +182,15 @@ class DynamicsModel:
     geometry: LegGeometry
     machine: Machine  # closure="none", frame welded, continuous (time_step 0)
     loop: LoopKinematics
-    B: np.ndarray  # (17, 1) actuation matrix
+    B: np.ndarray  # (nv, 1 + n_ankles) actuation matrix, then each sprung ankle's e_ankle
     body_indices: tuple  # BodyIndex of every moving body, in the order of the arrays below
     body_names: tuple
     subtree_mask: np.ndarray  # (n_tree_joints, n_bodies) 1 where the body is in the subtree
     tree_joint_names: tuple
     cut_sign: np.ndarray  # (n_tree_joints, n_cuts): +1 if body B of cut in subtree, -1 if A
     distal_body: dict  # joint name -> column of its distal body in the body arrays
+    joint_names: tuple = JOINT_NAMES  # every joint, JOINTS order (joint_table)
+    ankle_legs: tuple = ()  # legs whose ankle torque is a column of B, in that order
 
 
 def build_dynamics_model(geometry: LegGeometry) -> DynamicsModel:
@@ -206,9 +199,10 @@ def build_dynamics_model(geometry: LegGeometry) -> DynamicsModel:
     machine = build_plant(geometry, closure="none")
     plant = machine.plant
     loop = LoopKinematics(machine, geometry)
-    bodies = [machine.body(name) for name in BODY_NAMES]
+    bodies = [machine.body(name) for name in body_names(geometry.ankle.kind)]
     index_of = {b.index(): k for k, b in enumerate(bodies)}
-    tree = [j for j in JOINTS if j[3] == "tree"]
+    joints = joint_table(geometry.ankle.kind)
+    tree = [j for j in joints if j[3] == "tree"]
     mask = np.zeros((len(tree), len(bodies)))
     cut_sign = np.zeros((len(tree), len(loop.cuts)))
     cut_bodies = [(fa.body().index(), fb.body().index()) for _, fa, _, fb, _ in loop.cuts]
@@ -221,11 +215,18 @@ def build_dynamics_model(geometry: LegGeometry) -> DynamicsModel:
         for k, (a, b) in enumerate(cut_bodies):
             cut_sign[r, k] = (1.0 if b in subtree else 0.0) - (1.0 if a in subtree else 0.0)
     names = tuple(b.name() for b in bodies)
+    B = plant.MakeActuationMatrix()
+    ankle_legs = tuple(machine.legs) if has_sole_body(geometry.ankle.kind) else ()
+    for leg in ankle_legs:
+        e = np.zeros((B.shape[0], 1))
+        e[machine.joint(f"{leg}_{ANKLE_JOINT[0]}").velocity_start()] = 1.0
+        B = np.hstack([B, e])
     return DynamicsModel(
-        geometry=geometry, machine=machine, loop=loop, B=plant.MakeActuationMatrix(),
+        geometry=geometry, machine=machine, loop=loop, B=B,
         body_indices=tuple(b.index() for b in bodies), body_names=names,
         subtree_mask=mask, tree_joint_names=tuple(j[0] for j in tree), cut_sign=cut_sign,
-        distal_body={j[0]: names.index(j[2]) for j in JOINTS})
+        distal_body={j[0]: names.index(j[2]) for j in joints},
+        joint_names=tuple(j[0] for j in joints), ankle_legs=ankle_legs)
 
 
 def _in_shank_frame(mp: MassProperties, p_LSo_L: np.ndarray, pitch_rad: float
@@ -242,13 +243,18 @@ def human_body_masses(geometry: LegGeometry, segments: dict[str, MassProperties]
     """The human segments of one leg (:func:`exodrake.machine.anthropometry.human_segments`
     or ``human_segments_per_kg``) as extra mass on the plant's bodies, both legs:
     thigh on ``<leg>_thigh_FGL``, shank and foot (moved from the sole frame) on
-    ``<leg>_shank_LKM``, each in that body's frame."""
-    p_LSo_L, pitch = sole_pose(geometry)
-    shank = segments["shank"].combined(_in_shank_frame(segments["foot"], p_LSo_L, pitch))
+    ``<leg>_shank_LKM``, each in that body's frame; on a sprung ankle the foot on
+    ``<leg>_sole``, whose frame is the sole frame."""
     out = {}
     for leg in LEGS:
         out[f"{leg}_thigh_FGL"] = segments["thigh"]
-        out[f"{leg}_shank_LKM"] = shank
+        if has_sole_body(geometry.ankle.kind):
+            out[f"{leg}_shank_LKM"] = segments["shank"]
+            out[f"{leg}_{SOLE}"] = segments["foot"]
+            continue
+        p_LSo_L, pitch = sole_pose(geometry)
+        out[f"{leg}_shank_LKM"] = segments["shank"].combined(
+            _in_shank_frame(segments["foot"], p_LSo_L, pitch))
     return out
 
 
@@ -457,6 +463,10 @@ class InverseDynamicsResult:
     """max |[B Jc^T][u; lambda] - rhs| / max |rhs| over samples [-]."""
     max_loop_gap_m: float
     """largest loop-closure residual of the kinematics [m]."""
+    ankle_torque_Nm: dict = dataclasses.field(default_factory=dict)
+    """leg -> (N,) a sprung ankle's torque on the sole from the shank about the
+    ankle axis (-y, + dorsiflexion) that holds it at its neutral angle: what the
+    spring must give [N m]; {} on a rigid ankle."""
 
     @property
     def crank_power_W(self) -> np.ndarray:
@@ -477,7 +487,9 @@ def _solve_forces(model: DynamicsModel, loop: LoopMotion, bodies: BodyMotion,
                         np.transpose(loop.Jc, (0, 2, 1))], axis=2)  # (N, 17, 17)
     x = np.linalg.solve(A, terms.rhs[:, :, None])[:, :, 0]
     resid = np.einsum("nij,nj->ni", A, x) - terms.rhs
-    u, lam = x[:, 0], x[:, 1:].reshape(n, -1, 2)
+    nb_cols = model.B.shape[1]
+    u, lam = x[:, 0], x[:, nb_cols:].reshape(n, -1, 2)
+    ankle = {leg: x[:, 1 + i].copy() for i, leg in enumerate(model.ankle_legs)}
     # (ID3): m a_cm + m g e_z per body, from the first moments mc = m p_BoBcm.
     mc_W = np.einsum("nbij,bj->nbi", bodies.R_WB, terms.first_moment_B_kg_m)
     w, al = bodies.w_WB_W, bodies.alpha_WB_W
@@ -494,7 +506,7 @@ def _solve_forces(model: DynamicsModel, loop: LoopMotion, bodies: BodyMotion,
     for k, (cut_name, *_rest) in enumerate(model.loop.cuts):
         forces_W[cut_name] = -lam3[:, k, :]
     joint_W, joint_L = {}, {}
-    for name in JOINT_NAMES:
+    for name in model.joint_names:
         F_W = forces_W[name]
         R_WL = bodies.R_WB[:, model.distal_body[name]]
         F_L = np.einsum("nji,nj->ni", R_WL, F_W)  # R_LW F_W
@@ -505,7 +517,7 @@ def _solve_forces(model: DynamicsModel, loop: LoopMotion, bodies: BodyMotion,
         joint_force_L_N=joint_L, kinetic_energy_J=terms.kinetic_energy_J.copy(),
         potential_energy_J=terms.potential_energy_J.copy(),
         solve_residual_rel=float(np.max(np.abs(resid)) / max(np.max(np.abs(terms.rhs)), 1e-300)),
-        max_loop_gap_m=loop.max_gap_m)
+        max_loop_gap_m=loop.max_gap_m, ankle_torque_Nm=ankle)
 
 
 def _gravity_m_s2(model: DynamicsModel) -> float:
@@ -544,7 +556,9 @@ def combine_affine(exo: InverseDynamicsResult, exo_plus_1kg: InverseDynamicsResu
         kinetic_energy_J=mix(exo.kinetic_energy_J, exo_plus_1kg.kinetic_energy_J),
         potential_energy_J=mix(exo.potential_energy_J, exo_plus_1kg.potential_energy_J),
         solve_residual_rel=max(exo.solve_residual_rel, exo_plus_1kg.solve_residual_rel),
-        max_loop_gap_m=max(exo.max_loop_gap_m, exo_plus_1kg.max_loop_gap_m))
+        max_loop_gap_m=max(exo.max_loop_gap_m, exo_plus_1kg.max_loop_gap_m),
+        ankle_torque_Nm={k: mix(v, exo_plus_1kg.ankle_torque_Nm[k])
+                         for k, v in exo.ankle_torque_Nm.items()})
 
 
 def mass_sweep(model: DynamicsModel, per_kg_segments: dict[str, MassProperties],
@@ -571,6 +585,6 @@ def max_relative_difference(a: InverseDynamicsResult, b: InverseDynamicsResult) 
         return float(np.max(np.abs(x - y))) / peak if peak > 0 else float(np.max(np.abs(x)))
 
     torque = rel(a.crank_torque_Nm, b.crank_torque_Nm)
-    per_joint = {k: rel(a.joint_force_W_N[k], b.joint_force_W_N[k]) for k in JOINT_NAMES}
+    per_joint = {k: rel(a.joint_force_W_N[k], b.joint_force_W_N[k]) for k in b.joint_force_W_N}
     worst = max(per_joint, key=per_joint.get)
     return {"crank_torque": torque, "joints": per_joint[worst], "worst_joint": worst}

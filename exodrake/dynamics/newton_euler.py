@@ -46,6 +46,15 @@ factorization serves any number of mass models (:func:`planar_inverse_dynamics_m
 51 equations, 50 force components + u = 51 unknowns: a square linear system per
 sample, solved batched.  Gravity g = 9.81 m/s^2 along -z.
 
+A sprung ankle (:class:`exodrake.machine.geometry.Ankle`) makes each leg's sole
+(with the patient's foot) a body of its own, ``<leg>_sole``, held at the
+ankle's neutral angle (so it moves with the shank, its frame the sole frame S),
+joined to the shank by the joint ``<leg>_ankle`` at M.  Each ankle adds its
+force (2 unknowns), the sole's three equations and one more unknown, the
+torque tau_a on the sole from the shank (counter-clockwise, about -y: the
+ankle's axis), which enters (NE2) as +tau_a on the sole and -tau_a on the shank:
+what the spring must give to hold the neutral angle.  57 equations, 57 unknowns.
+
 Energy check (:func:`mechanical_energy`, :func:`power_balance`)::
 
     KE = sum_b 1/2 m |v_cm|^2 + 1/2 I_cm omega^2,    PE = sum_b m g z_cm
@@ -63,7 +72,8 @@ import numpy as np
 from exodrake.machine.geometry import LegGeometry, y_rotation
 from exodrake.machine.kinematics import LegKinematics, solve_leg
 from exodrake.machine.topology import (BODY_NAMES, FRAME, JOINTS, LEG_CRANK_OFFSET_RAD,
-                                       LEG_PREFIXES, LINK_ANGLE_INDEX, LINK_POINTS, SHAFT)
+                                       LEG_PREFIXES, LINK_ANGLE_INDEX, LINK_POINTS, SHAFT, SOLE,
+                                       body_names, has_sole_body, machine_joints)
 from exodrake.machine.mass_properties import (
     MassProperties, link_mass_properties,
     shaft_mass_properties, sole_mass_properties, sole_pose)
@@ -88,7 +98,9 @@ def leg_mass_properties(geometry: LegGeometry, patient=None) -> dict[str, MassPr
     """The eight bodies of one leg, each in its link frame: the links, with the
     sole plate (and the human foot) merged into ``shank_LKM`` and, when
     ``patient`` (an :class:`exodrake.machine.anthropometry.PatientConfig`) is given, the
-    human thigh and shank merged into ``thigh_FGL`` and ``shank_LKM``."""
+    human thigh and shank merged into ``thigh_FGL`` and ``shank_LKM``.  On a
+    sprung ankle the sole plate and the foot are the ninth body, ``sole``, in the
+    sole frame S."""
     links = link_mass_properties(geometry)
     p_L9So, pitch = sole_pose(geometry)
     foot_side = sole_mass_properties()
@@ -99,6 +111,9 @@ def leg_mass_properties(geometry: LegGeometry, patient=None) -> dict[str, MassPr
         links["thigh_FGL"] = links["thigh_FGL"].combined(human["thigh"])
         links["shank_LKM"] = links["shank_LKM"].combined(human["shank"])
         foot_side = foot_side.combined(human["foot"])
+    if has_sole_body(geometry.ankle.kind):
+        links[SOLE] = foot_side
+        return links
     links["shank_LKM"] = links["shank_LKM"].combined(mass_properties_in_frame(foot_side, p_L9So, pitch))
     return links
 
@@ -135,7 +150,21 @@ class MachineKinematics:
     """Both legs and every body of the machine at N crank samples."""
 
     legs: dict[str, LegKinematics]  # prefix -> that leg's kinematics
-    bodies: dict[str, BodyMotion]  # BODY_NAMES -> motion of the body frame
+    bodies: dict[str, BodyMotion]  # body_names -> motion of the body frame
+    #: The moving bodies and the joints (topology.body_names, machine_joints of the
+    #: geometry's ankle): BODY_NAMES and JOINTS on a rigid ankle.
+    body_names: tuple = BODY_NAMES
+    joints: tuple = JOINTS
+
+    @property
+    def ankle_legs(self) -> tuple:
+        """Prefixes of the legs with a sole body (a sprung ankle), in order."""
+        return tuple(p for p in LEG_PREFIXES if p + SOLE in self.bodies)
+
+    @property
+    def n_unknowns(self) -> int:
+        """Joint force components, the crank torque and each ankle's torque."""
+        return 2 * len(self.joints) + 1 + len(self.ankle_legs)
 
 
 def _leg_slice(kin: LegKinematics, part: slice) -> LegKinematics:
@@ -167,7 +196,24 @@ def machine_kinematics(geometry: LegGeometry, crank_angle_rad, crank_rate_rad_s,
             i = LINK_ANGLE_INDEX[name]
             bodies[p + name] = BodyMotion(kin.p_AoP_W[base], kin.v_WP[base], kin.a_WP[base],
                                           kin.phi[i], kin.phi_dot[i], kin.phi_ddot[i])
-    return MachineKinematics(legs, bodies)
+        if has_sole_body(geometry.ankle.kind):
+            bodies[p + SOLE] = _held_sole_motion(geometry, bodies[p + "shank_LKM"])
+    kind = geometry.ankle.kind
+    return MachineKinematics(legs, bodies, body_names(kind), machine_joints(kind))
+
+
+def _held_sole_motion(geometry: LegGeometry, shank: BodyMotion) -> BodyMotion:
+    """The sole frame S of a sprung ankle held at its neutral angle: fixed on the
+    shank, S at p_L9So and turned by the neutral angle from the rigid sole's
+    pitch (R_L9S = R_y(pitch), i.e. -pitch counter-clockwise)."""
+    p_L9So, pitch = sole_pose(geometry)
+    uv = np.array([p_L9So[0], p_L9So[2]])
+    r = _rotate(shank.theta, uv)
+    return BodyMotion(shank.p_WO + r, shank.v_WO + shank.omega[:, None] * _perp(r),
+                      shank.a_WO + shank.alpha[:, None] * _perp(r)
+                      - (shank.omega ** 2)[:, None] * r,
+                      shank.theta - pitch + geometry.ankle.neutral_angle_rad,
+                      shank.omega, shank.alpha)
 
 
 def _rotate(theta: np.ndarray, uv: np.ndarray) -> np.ndarray:
@@ -223,14 +269,20 @@ class PlanarInverseDynamicsResult:
     """max over samples and equations of |A x - b| [N or N m]."""
     solve_residual_rel: float
     """solve_residual_abs / max |b| [-]."""
+    ankle_torque_Nm: dict = dataclasses.field(default_factory=dict)
+    """leg -> (N,) a sprung ankle's torque on the sole from the shank,
+    counter-clockwise (about -y, the ankle's axis), holding it at its neutral
+    angle [N m]; {} on a rigid ankle."""
 
 
 def _system_matrix(kin: MachineKinematics) -> np.ndarray:
-    """A (N, 51, 51) of (NE1-NE2): depends on the kinematics only."""
+    """A (N, 51, 51) of (NE1-NE2) (57 with a sprung ankle): depends on the
+    kinematics only."""
     n = kin.bodies[SHAFT].theta.size
-    A = np.zeros((n, N_UNKNOWNS, N_UNKNOWNS))
-    row = {name: 3 * k for k, name in enumerate(BODY_NAMES)}
-    for j, (_, prox, dist, point, prefix) in enumerate(JOINTS):
+    nu = kin.n_unknowns
+    A = np.zeros((n, nu, nu))
+    row = {name: 3 * k for k, name in enumerate(kin.body_names)}
+    for j, (_, prox, dist, point, prefix) in enumerate(kin.joints):
         p_WP = kin.legs[prefix].p_AoP_W[point]
         for body, sign in ((dist, 1.0), (prox, -1.0)):
             if body == FRAME:
@@ -241,7 +293,10 @@ def _system_matrix(kin: MachineKinematics) -> np.ndarray:
             A[:, b + 1, 2 * j + 1] += sign
             A[:, b + 2, 2 * j] += -sign * r[:, 1]
             A[:, b + 2, 2 * j + 1] += sign * r[:, 0]
-    A[:, row[SHAFT] + 2, N_UNKNOWNS - 1] = 1.0
+    A[:, row[SHAFT] + 2, 2 * len(kin.joints)] = 1.0
+    for i, p in enumerate(kin.ankle_legs):
+        A[:, row[p + SOLE] + 2, 2 * len(kin.joints) + 1 + i] = 1.0
+        A[:, row[p + "shank_LKM"] + 2, 2 * len(kin.joints) + 1 + i] = -1.0
     return A
 
 
@@ -250,9 +305,9 @@ def _right_hand_side(kin: MachineKinematics, mass_properties: dict[str, MassProp
     """b (N, 51) of (NE1-NE2) for one mass model (and the applied forces of
     :func:`planar_inverse_dynamics_many`, moved to the left-hand side's sum)."""
     n = kin.bodies[SHAFT].theta.size
-    b = np.zeros((n, N_UNKNOWNS))
+    b = np.zeros((n, kin.n_unknowns))
     g = np.array([0.0, GRAVITY_M_S2])
-    for k, name in enumerate(BODY_NAMES):
+    for k, name in enumerate(kin.body_names):
         m, uv, I_cm = _planar(mass_properties[name])
         motion = kin.bodies[name]
         r, _, _, a_cm = _com_motion(motion, uv)
@@ -260,7 +315,7 @@ def _right_hand_side(kin: MachineKinematics, mass_properties: dict[str, MassProp
         I_O = I_cm + m * float(uv @ uv)
         b[:, 3 * k + 2] = I_O * motion.alpha + m * _cross(r, motion.a_WO + g)
     for name, (p_WP, F_W) in (external_forces or {}).items():
-        k = BODY_NAMES.index(name)
+        k = kin.body_names.index(name)
         b[:, 3 * k:3 * k + 2] -= F_W
         b[:, 3 * k + 2] -= _cross(p_WP - kin.bodies[name].p_WO, F_W)
     return b
@@ -303,17 +358,20 @@ def planar_inverse_dynamics_many(geometry: LegGeometry,
     resid = np.einsum("nij,njk->nik", A, x) - rhs
     body0 = kin.bodies[SHAFT]
     out = []
+    nj = len(kin.joints)
     for k in range(len(mass_models)):
         abs_res = float(np.max(np.abs(resid[..., k])))
         out.append(PlanarInverseDynamicsResult(
             crank_angle_rad=body0.theta.copy(),
             crank_rate_rad_s=body0.omega.copy(),
             crank_accel_rad_s2=body0.alpha.copy(),
-            crank_torque_Nm=x[:, -1, k].copy(),
+            crank_torque_Nm=x[:, 2 * nj, k].copy(),
             joint_force_W_N={name: x[:, 2 * j:2 * j + 2, k].copy()
-                             for j, (name, *_) in enumerate(JOINTS)},
+                             for j, (name, *_) in enumerate(kin.joints)},
             solve_residual_abs=abs_res,
             solve_residual_rel=abs_res / float(np.max(np.abs(rhs[..., k]))),
+            ankle_torque_Nm={p.rstrip("_"): x[:, 2 * nj + 1 + i, k].copy()
+                             for i, p in enumerate(kin.ankle_legs)},
         ))
     return out
 
@@ -344,13 +402,17 @@ def _dyad_solve(P1, Q, P2, O1, R1, M1, O2, R2, M2):
     return X1, R1 - X1, R - X1
 
 
-def _equation_residual(kin: MachineKinematics, F: dict, torque: np.ndarray, b: np.ndarray
-                       ) -> np.ndarray:
+def _equation_residual(kin: MachineKinematics, F: dict, torque: np.ndarray, b: np.ndarray,
+                       ankle_torque: dict | None = None) -> np.ndarray:
     """(NE1-NE2) left minus right-hand side (N, 51) for joint forces ``F`` (joint
-    name -> (N, 2)) and crank torque, summed joint by joint (no dense matrix)."""
+    name -> (N, 2)), crank torque and a sprung ankle's torques (leg prefix -> (N,)),
+    summed joint by joint (no dense matrix)."""
     lhs = np.zeros_like(b)
-    row = {name: 3 * k for k, name in enumerate(BODY_NAMES)}
-    for name, prox, dist, point, prefix in JOINTS:
+    row = {name: 3 * k for k, name in enumerate(kin.body_names)}
+    for p, tau in (ankle_torque or {}).items():
+        lhs[:, row[p + SOLE] + 2] += tau
+        lhs[:, row[p + "shank_LKM"] + 2] -= tau
+    for name, prox, dist, point, prefix in kin.joints:
         p_WP = kin.legs[prefix].p_AoP_W[point]
         for body, sign in ((dist, 1.0), (prox, -1.0)):
             if body != FRAME:
@@ -372,23 +434,32 @@ def dyad_inverse_dynamics(geometry: LegGeometry, mass_properties: dict[str, Mass
     fields are those of (NE1-NE2) with the forces found here."""
     kin = machine_kinematics(geometry, crank_angle_rad, crank_rate_rad_s, crank_accel_rad_s2)
     b = _right_hand_side(kin, mass_properties, external_forces)
-    row = {name: 3 * k for k, name in enumerate(BODY_NAMES)}
-    F = {}
+    row = {name: 3 * k for k, name in enumerate(kin.body_names)}
+    F, ankle = {}, {}
 
-    def load(body, known=()):
-        """(O, R, M) of a body less the known joint forces (force on it, point)."""
+    def load(body, known=(), torque=None):
+        """(O, R, M) of a body less the known joint forces (force on it, point)
+        and a known torque on it."""
         k = row[body]
         O, R, M = kin.bodies[body].p_WO, b[:, k:k + 2].copy(), b[:, k + 2].copy()
         for force, point in known:
             R -= force
             M -= _cross(point - O, force)
+        if torque is not None:
+            M -= torque
         return O, R, M
 
     for p in LEG_PREFIXES:
         P = kin.legs[p].p_AoP_W
+        shank_known, shank_torque = (), None
+        if p in kin.ankle_legs:
+            # A sprung ankle's sole hangs on M alone: its force and torque first.
+            O, R, M = load(p + SOLE)
+            F[p + "ankle"], ankle[p] = R, M - _cross(P["M"] - O, R)
+            shank_known, shank_torque = [(-R, P["M"])], -ankle[p]
         # JKL: link 8 (J, K) and the shank (K, knee L).
         X1, Y, X2 = _dyad_solve(P["J"], P["K"], P["L"], *load(p + "link8_JK"),
-                                *load(p + "shank_LKM"))
+                                *load(p + "shank_LKM", shank_known, shank_torque))
         F[p + "J"], F[p + "K"], F[p + "knee"] = X1, -Y, X2
         # FIH: link 6 (F6, I, J) and link 7 (H, I); link 6 gets -F_J at J.
         X1, Y, X2 = _dyad_solve(P["F"], P["I"], P["H"],
@@ -410,13 +481,14 @@ def dyad_inverse_dynamics(geometry: LegGeometry, mass_properties: dict[str, Mass
     F["shaft_A"] = b[:, k:k + 2] + sum(F[p + "B"] for p in LEG_PREFIXES)
     torque = b[:, k + 2] + sum(_cross(kin.legs[p].p_AoP_W["B"], F[p + "B"])
                                for p in LEG_PREFIXES)
-    abs_res = float(np.max(np.abs(_equation_residual(kin, F, torque, b))))
+    abs_res = float(np.max(np.abs(_equation_residual(kin, F, torque, b, ankle))))
     body0 = kin.bodies[SHAFT]
     return PlanarInverseDynamicsResult(
         crank_angle_rad=body0.theta.copy(), crank_rate_rad_s=body0.omega.copy(),
         crank_accel_rad_s2=body0.alpha.copy(), crank_torque_Nm=torque,
-        joint_force_W_N={j[0]: F[j[0]] for j in JOINTS},
-        solve_residual_abs=abs_res, solve_residual_rel=abs_res / float(np.max(np.abs(b))))
+        joint_force_W_N={j[0]: F[j[0]] for j in kin.joints},
+        solve_residual_abs=abs_res, solve_residual_rel=abs_res / float(np.max(np.abs(b))),
+        ankle_torque_Nm={p.rstrip("_"): t for p, t in ankle.items()})
 
 
 def planar_inverse_dynamics(geometry: LegGeometry, mass_properties: dict[str, MassProperties],
@@ -450,7 +522,7 @@ def mechanical_energy(geometry: LegGeometry, mass_properties: dict[str, MassProp
     kin = machine_kinematics(geometry, crank_angle_rad, crank_rate_rad_s, crank_accel_rad_s2)
     n = kin.bodies[SHAFT].theta.size
     ke, pe, rate = np.zeros(n), np.zeros(n), np.zeros(n)
-    for name in BODY_NAMES:
+    for name in kin.body_names:
         m, uv, I_cm = _planar(mass_properties[name])
         motion = kin.bodies[name]
         _, p_cm, v_cm, a_cm = _com_motion(motion, uv)

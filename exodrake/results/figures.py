@@ -159,6 +159,9 @@ class DynamicsFigures:
     motor_sizing: dict = dataclasses.field(default_factory=dict)  # exodrake.dynamics.motor_sizing [unit]
     exoskeleton_moving_mass_kg: float | None = None  # [kg]
     human_mass_both_legs_kg: float | None = None  # the patient's legs carried [kg]
+    #: leg -> a sprung ankle's holding torque at its neutral angle, what the spring
+    #: must give [N m]; {} on a rigid ankle.
+    peak_ankle_torque_Nm: dict = dataclasses.field(default_factory=dict)
     # (field[, joint]) -> {"time_s", "crank_angle_rad"} of the peak
     where: dict = _not_a_figure()
 
@@ -191,6 +194,8 @@ class DynamicsFigures:
         named = {("peak_crank_torque_Nm",): peaks["crank_torque_Nm"],
                  ("peak_crank_power_W",): peaks["crank_power_W"]}
         named.update({("peak_force_N", j): p for j, p in peaks["joint_force_N"].items()})
+        named.update({("peak_ankle_torque_Nm", leg): p
+                      for leg, p in peaks.get("ankle_torque_Nm", {}).items()})
         for path, p in named.items():
             _set(out, path, p["abs_value"])
             out.where[path] = {"time_s": p["time_s"], "crank_angle_rad": p["crank_angle_rad"]}

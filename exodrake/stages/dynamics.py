@@ -58,6 +58,7 @@ from exodrake.machine.anthropometry import (DEFAULT_ANTHROPOMETRY, PatientConfig
                                             anthropometric_table, fit_warnings, human_segments,
                                             human_segments_per_kg, validate_patient)
 from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, geometry_to_yaml, load_geometry
+from exodrake.machine.topology import sole_body
 from exodrake.provenance import distribution_version, file_sha256
 from exodrake.outputs import UsageError, atomic_output_dir, save_figure, write_csv, \
     write_json
@@ -296,6 +297,14 @@ def _energy_and_newton_euler_checks(model, ctx_patient, profile, result, leg, pa
     ne_as_result = dataclasses.replace(result, crank_torque_Nm=ne.crank_torque_Nm,
                                        joint_force_W_N=ne.joint_force_W_N)
     ne_diff = dyn.max_relative_difference(result, ne_as_result)
+    if result.ankle_torque_Nm:
+        worst = max(float(np.max(np.abs(result.ankle_torque_Nm[leg] - ne.ankle_torque_Nm[leg])))
+                    for leg in result.ankle_torque_Nm)
+        peak = max(float(np.max(np.abs(t))) for t in ne.ankle_torque_Nm.values())
+        out["newton_euler_ankle_torque"] = _check(
+            worst / peak, TOLERANCES["newton_euler_torque"],
+            f"max |tau_Drake - tau_NE| / peak |tau_NE| = {worst:.3e} / {peak:.4g} N m of the "
+            "sprung ankles' holding torque (the sole's own Newton-Euler balance)")
     out["newton_euler_torque"] = _check(
         ne_diff["crank_torque"], TOLERANCES["newton_euler_torque"],
         "max |u_Drake - u_NE| / peak |u_NE|; NE: exodrake.dynamics.newton_euler (closed-form "
@@ -303,7 +312,7 @@ def _energy_and_newton_euler_checks(model, ctx_patient, profile, result, leg, pa
     out["newton_euler_joint_forces"] = _check(
         ne_diff["joints"], TOLERANCES["newton_euler_joint_forces"],
         f"worst joint ({ne_diff['worst_joint']}) of max |F_Drake - F_NE| / peak |F_NE|, "
-        "all 25 joints, world x and z")
+        f"all {len(ne.joint_force_W_N)} joints, world x and z")
     return out
 
 
@@ -413,13 +422,15 @@ def dynamics_table(result: dyn.InverseDynamicsResult) -> pd.DataFrame:
         "kinetic_energy_J": result.kinetic_energy_J,
         "potential_energy_J": result.potential_energy_J,
     }
-    for name in dyn.JOINT_NAMES:
+    for name in result.joint_force_W_N:  # JOINT_NAMES, and a sprung ankle's after each knee
         F_W, F_L = result.joint_force_W_N[name], result.joint_force_L_N[name]
         columns[f"{name}_Fx_N"] = F_W[:, 0]
         columns[f"{name}_Fz_N"] = F_W[:, 1]
         columns[f"{name}_F_N"] = np.hypot(F_W[:, 0], F_W[:, 1])
         columns[f"{name}_Fu_N"] = F_L[:, 0]
         columns[f"{name}_Fv_N"] = F_L[:, 1]
+    for leg, tau in result.ankle_torque_Nm.items():
+        columns[f"{leg}_ankle_torque_Nm"] = tau
     return pd.DataFrame(columns)
 
 
@@ -462,7 +473,11 @@ def _summary(scenario, leg, geometry_file, result, sizing, checks, segments, war
             "crank_torque_Nm": _peak(result.crank_torque_Nm, motion),
             "crank_power_W": _peak(result.crank_power_W, motion),
             "joint_force_N": {name: _peak(np.hypot(*result.joint_force_W_N[name].T), motion)
-                              for name in dyn.JOINT_NAMES},
+                              for name in result.joint_force_W_N},
+            # A sprung ankle held at its neutral angle: the torque its spring must give.
+            **({"ankle_torque_Nm": {leg: _peak(tau, motion)
+                                    for leg, tau in result.ankle_torque_Nm.items()}}
+               if result.ankle_torque_Nm else {}),
         },
         "motor_sizing": dataclasses.asdict(sizing),
         "checks": checks,
@@ -477,7 +492,7 @@ def _summary(scenario, leg, geometry_file, result, sizing, checks, segments, war
                 name: {"mass_kg": s.mass_kg, "p_BoBcm_B_m": s.p_BoBcm_B,
                        "I_yy_about_com_kg_m2": s.I_planar_kg_m2,
                        "body": {"thigh": "thigh_FGL", "shank": "shank_LKM",
-                                "foot": "sole frame S on shank_LKM"}[name]}
+                                "foot": "sole frame S on " + sole_body(leg.ankle.kind)}[name]}
                 for name, s in segments.items()},
             "human_mass_both_legs_kg": 2.0 * sum(s.mass_kg for s in segments.values()),
             "fit_warnings": warnings,

@@ -468,6 +468,28 @@ class WalkRecorder:
         w_contact = cumulative_work_J(np.ascontiguousarray(tau_steps), V_steps, self.dt)
         return u_steps, w_shaft, w_contact
 
+    def _sole_and_ankle(self, out: WalkResult, tree: dict, q: np.ndarray, v: np.ndarray,
+                        steps: np.ndarray, recorded) -> None:
+        """The sole's pitch at the rows and a sprung ankle's angle, rate and
+        torque (:class:`WalkResult`'s fields), into ``out``."""
+        walker, probe, n = self.walker, self.probe, q.shape[0]
+        out.ankle = walker.geometry.ankle
+        out.sole_pitch_rad = {
+            leg: -(tree["theta"][self.kinematics.sole[leg]] + probe.sole_pitch)
+            for leg in walker.machine.legs}
+        if has_sole_body(walker.machine.ankle_kind):
+            q_start, _ = self.loads.row_start_states()
+            v_steps = self.loads.step_velocities()
+            for leg in walker.machine.legs:
+                joint = walker.machine.joint(f"{leg}_{ANKLE_JOINT[0]}")
+                iq, iv = joint.position_start(), joint.velocity_start()
+                out.ankle_angle_rad[leg] = q[:, iq].copy()
+                out.ankle_rate_rad_s[leg] = v[:, iv].copy()
+                out.ankle_angle_step_start_rad[leg] = q_start[:n, iq].copy()
+                out.ankle_torque_Nm[leg] = recorded.step_ankle_torque_Nm[leg][steps].copy()
+                out.ankle_initial_angle_rad[leg] = float(self.loads.initial_q[iq])
+                out.ankle_step_rate_rad_s[leg] = v_steps[:, iv].copy()
+
     def result(self, wall_time_s: float, steps_taken: int, upper_body_mass_kg: float
                ) -> WalkResult:
         """The :class:`WalkResult` of what was recorded (its assembly is counted in
@@ -534,22 +556,7 @@ class WalkRecorder:
             total_mass_kg=walker.total_mass_kg, upper_body_mass_kg=upper_body_mass_kg,
             time_step_s=self.dt, steps_taken=steps_taken, wall_time_s=wall_time_s)
         self._spent("assembly", t0)
-        out.ankle = walker.geometry.ankle
-        out.sole_pitch_rad = {
-            leg: -(tree["theta"][self.kinematics.sole[leg]] + probe.sole_pitch)
-            for leg in walker.machine.legs}
-        if has_sole_body(walker.machine.ankle_kind):
-            q_start, _ = self.loads.row_start_states()
-            v_steps = self.loads.step_velocities()
-            for leg in walker.machine.legs:
-                joint = walker.machine.joint(f"{leg}_{ANKLE_JOINT[0]}")
-                iq, iv = joint.position_start(), joint.velocity_start()
-                out.ankle_angle_rad[leg] = q[:, iq].copy()
-                out.ankle_rate_rad_s[leg] = v[:, iv].copy()
-                out.ankle_angle_step_start_rad[leg] = q_start[:n, iq].copy()
-                out.ankle_torque_Nm[leg] = recorded.step_ankle_torque_Nm[leg][steps].copy()
-                out.ankle_initial_angle_rad[leg] = float(self.loads.initial_q[iq])
-                out.ankle_step_rate_rad_s[leg] = v_steps[:, iv].copy()
+        self._sole_and_ankle(out, tree, q, v, steps, recorded)
         out.recorder_wall_time_s = self.seconds
         out.recorder_wall_time_by_kind_s = dict(self.seconds_by)
         return out
