@@ -44,6 +44,13 @@ carry 24 equations for 16 independent ones, and OpenSim's assembler (Ipopt) stop
 with "not enough degrees of freedom" whenever the crank is locked or moved.  With
 16 equations the model has exactly one degree of freedom, the crank.
 
+A sprung ankle (:class:`exodrake.machine.geometry.Ankle`) is the pin joint
+``<leg>_ankle`` at M from the shank to the body ``<leg>_sole`` (frame S, as the
+SDF's sole link), its coordinate ``<leg>_ankle`` zero where a rigid ankle holds the
+sole, clamped to the stops, its default the neutral angle; the spring and damper
+are a ``SpringGeneralizedForce`` on it (stiffness, rest length = neutral angle,
+viscosity).  The ankle is in no loop: it is an independent coordinate.
+
 Markers: ``<leg>_<point>`` at every named point A ... M of each leg, on the body that
 carries it (A, E, F on ``frame``; B on ``shaft``; the others on their first link in
 :data:`exodrake.machine.mass_properties.LINK_POINTS`).
@@ -67,7 +74,8 @@ from exodrake.machine.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, S
                                               link_mass_properties, shaft_mass_properties,
                                               sole_mass_properties, sole_pose)
 from exodrake.machine.topology import LINK_ANGLE_INDEX, LINK_POINTS
-from exodrake.machine.topology import LEGS, LOOP_JOINTS, TREE_JOINTS
+from exodrake.machine.topology import ANKLE_JOINT, LEGS, LOOP_JOINTS, SOLE, TREE_JOINTS, \
+    has_sole_body
 from exodrake.model.plant import frame_mass_properties, reference_poses
 
 #: R_GW of eq. (G1): OpenSim ground from our world frame.
@@ -111,13 +119,14 @@ def _vec(v) -> str:
     return " ".join(f"{float(x):.17g}" for x in v)
 
 
-def leg_joint_names(leg: str) -> list[str]:
-    return [f"{leg}_{j}" for j in TREE_JOINTS]
+def leg_joint_names(leg: str, ankle_kind: str = "rigid") -> list[str]:
+    return [f"{leg}_{j}" for j in TREE_JOINTS] + (
+        [f"{leg}_{ANKLE_JOINT[0]}"] if has_sole_body(ankle_kind) else [])
 
 
-def coordinate_names(legs=LEGS) -> list[str]:
+def coordinate_names(legs=LEGS, ankle_kind: str = "rigid") -> list[str]:
     """The model's coordinates, in the order of the .mot columns: the SDF joint names."""
-    return ["shaft_A"] + [name for leg in legs for name in leg_joint_names(leg)]
+    return ["shaft_A"] + [name for leg in legs for name in leg_joint_names(leg, ankle_kind)]
 
 
 def reference_body_poses(geometry: LegGeometry) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -127,6 +136,10 @@ def reference_body_poses(geometry: LegGeometry) -> dict[str, tuple[np.ndarray, n
         for link, (base, _, _) in LINK_POINTS.items():
             p = pose.p_W[base]
             out[f"{leg}_{link}"] = (R_y(-pose.phi[link]), np.array([p[0], pose.y_m, p[1]]))
+        if has_sole_body(geometry.ankle.kind):
+            R_WL, p_WL = out[f"{leg}_shank_LKM"]
+            p_LSo, pitch = sole_pose(geometry)
+            out[f"{leg}_{SOLE}"] = (R_WL @ R_y(pitch), p_WL + R_WL @ p_LSo)
     return out
 
 
@@ -161,12 +174,15 @@ def body_mass_properties(geometry: LegGeometry, extra: dict[str, MassProperties]
     p_LSo, pitch = sole_pose(geometry)
     R = R_y(pitch)
     out = {"frame": frame_mass_properties(geometry), "shaft": shaft_mass_properties(geometry)}
+    sprung = has_sole_body(geometry.ankle.kind)
     for leg in LEGS:
         for link in LINK_POINTS:
             mp = masses[link]
-            if link == "shank_LKM":
+            if link == "shank_LKM" and not sprung:
                 mp = mp.combined(MassProperties(sole.mass_kg, p_LSo, R @ sole.I_Bcm_B @ R.T))
             out[f"{leg}_{link}"] = mp
+        if sprung:
+            out[f"{leg}_{SOLE}"] = sole
     for name, mp in (extra or {}).items():
         out[name] = out[name].combined(mp)
     return out
@@ -186,8 +202,9 @@ def osim_text(geometry: LegGeometry, *, extra_masses: dict[str, MassProperties] 
         f"    <gravity>0 {-GRAVITY_M_S2:.17g} 0</gravity>\n",
         '    <Ground name="ground"/>\n',
         _body_set_xml(masses, display_boxes(geometry)),
-        _joint_set_xml(reference_body_poses(geometry), local),
+        _joint_set_xml(reference_body_poses(geometry), local, geometry),
         _constraint_set_xml(local),
+        _ankle_spring_xml(geometry),
         _marker_set_xml(geometry),
         "  </Model>\n</OpenSimDocument>\n"])
 
@@ -222,7 +239,8 @@ def _body_set_xml(masses: dict[str, MassProperties], shapes: dict[str, list]) ->
     return "".join(lines)
 
 
-def _joint_set_xml(poses: dict[str, tuple[np.ndarray, np.ndarray]], local: dict) -> str:
+def _joint_set_xml(poses: dict[str, tuple[np.ndarray, np.ndarray]], local: dict,
+                   geometry: LegGeometry) -> str:
     """The frame's weld to ground (the only place R_GW appears) and a pin joint per
     tree joint, its frames' z along -y_W at the reference pose; every coordinate
     but the crank free to satisfy the constraints (INDEPENDENT_COORDINATE)."""
@@ -264,17 +282,25 @@ def _joint_set_xml(poses: dict[str, tuple[np.ndarray, np.ndarray]], local: dict)
             uv = local[child][point]
             joints.append((f"{leg}_{jname}", parent_name, f"{leg}_{child}",
                            p_WC + R_WC @ np.array([uv[0], 0.0, uv[1]])))
-    lo, hi = COORDINATE_RANGE_RAD
+        if has_sole_body(geometry.ankle.kind):
+            uv = local["shank_LKM"]["M"]
+            R_WL, p_WL = poses[f"{leg}_shank_LKM"]
+            joints.append((f"{leg}_{ANKLE_JOINT[0]}", f"{leg}_shank_LKM", f"{leg}_{SOLE}",
+                           p_WL + R_WL @ np.array([uv[0], 0.0, uv[1]])))
     for jname, parent, child, p_W in joints:
+        ankle = jname.endswith("_" + ANKLE_JOINT[0])
+        a = geometry.ankle
+        lo, hi = (a.lower_stop_rad, a.upper_stop_rad) if ankle else COORDINATE_RANGE_RAD
+        free = jname != INDEPENDENT_COORDINATE and not ankle
         w(f'        <PinJoint name="{jname}">\n'
           f"          <socket_parent_frame>{parent}_offset</socket_parent_frame>\n"
           f"          <socket_child_frame>{child}_offset</socket_child_frame>\n"
           "          <coordinates>\n"
           f'            <Coordinate name="{jname}">\n'
-          "              <default_value>0</default_value>\n"
+          f"              <default_value>{a.neutral_angle_rad if ankle else 0:.17g}</default_value>\n"
           f"              <range>{lo:.17g} {hi:.17g}</range>\n"
-          "              <clamped>false</clamped>\n"
-          f"              <is_free_to_satisfy_constraints>{str(jname != INDEPENDENT_COORDINATE).lower()}"
+          f"              <clamped>{str(ankle).lower()}</clamped>\n"
+          f"              <is_free_to_satisfy_constraints>{str(free).lower()}"
           "</is_free_to_satisfy_constraints>\n"
           "            </Coordinate>\n"
           "          </coordinates>\n"
@@ -283,6 +309,25 @@ def _joint_set_xml(poses: dict[str, tuple[np.ndarray, np.ndarray]], local: dict)
         w(offset(f"{child}_offset", child, p_W))
         w("          </frames>\n        </PinJoint>\n")
     w("      </objects>\n    </JointSet>\n")
+    return "".join(lines)
+
+
+def _ankle_spring_xml(geometry: LegGeometry) -> str:
+    """A sprung ankle's spring and damper: a SpringGeneralizedForce on each
+    ankle coordinate (nothing on a rigid ankle)."""
+    if not has_sole_body(geometry.ankle.kind):
+        return ""
+    a = geometry.ankle
+    lines = ['    <ForceSet name="forceset">\n      <objects>\n']
+    for leg in LEGS:
+        lines.append(
+            f'        <SpringGeneralizedForce name="{leg}_ankle_spring">\n'
+            f"          <coordinate>{leg}_{ANKLE_JOINT[0]}</coordinate>\n"
+            f"          <stiffness>{a.stiffness_Nm_rad:.17g}</stiffness>\n"
+            f"          <rest_length>{a.neutral_angle_rad:.17g}</rest_length>\n"
+            f"          <viscosity>{a.damping_Nm_s_rad:.17g}</viscosity>\n"
+            "        </SpringGeneralizedForce>\n")
+    lines.append("      </objects>\n    </ForceSet>\n")
     return "".join(lines)
 
 
@@ -349,10 +394,13 @@ def display_boxes(geometry: LegGeometry) -> dict[str, list]:
             pts = local[link]
             boxes = [bar(f"{base}{o}", pts[base], pts[o], 0.0, LINK_COLOR)
                      for o in [end, *others]]
-            if link == "shank_LKM":
-                boxes.append(("sole", p_LSo, sole_pitch,
-                              (SOLE_LENGTH_M, SOLE_WIDTH_M, SOLE_THICKNESS_M), SOLE_COLOR))
             out[f"{leg}_{link}"] = boxes
+        sole_box = ("sole", np.zeros(3), 0.0, (SOLE_LENGTH_M, SOLE_WIDTH_M, SOLE_THICKNESS_M),
+                    SOLE_COLOR)
+        if has_sole_body(geometry.ankle.kind):
+            out[f"{leg}_{SOLE}"] = [sole_box]
+        else:
+            out[f"{leg}_shank_LKM"].append(("sole", p_LSo, sole_pitch, *sole_box[3:]))
     return out
 
 
@@ -419,6 +467,8 @@ def coordinates_over_revolution(geometry: LegGeometry, samples: int,
         for jname, (parent, child, _) in TREE_JOINTS.items():
             q = (angle(child, kin) - angle(parent, kin)) - (angle(child, ref) - angle(parent, ref))
             coords[f"{leg}_{jname}"] = _wrap(q)
+        if has_sole_body(geometry.ankle.kind):  # held at its neutral angle, frame fixed
+            coords[f"{leg}_{ANKLE_JOINT[0]}"] = np.full(samples, geometry.ankle.neutral_angle_rad)
     return time_s, coords
 
 
@@ -467,9 +517,11 @@ def loads_in_ground(table, joint_children: dict[str, str]) -> dict[str, np.ndarr
 
 
 def joint_children() -> dict[str, str]:
-    """Every joint of a stage table -> the distal body its force acts on."""
+    """Every joint of a stage table -> the distal body its force acts on (a sprung
+    ankle's too: a table without it leaves it out)."""
     out = {"shaft_A": "shaft"}
     for leg in LEGS:
+        out[f"{leg}_{ANKLE_JOINT[0]}"] = f"{leg}_{SOLE}"
         for j, (_, child, _) in TREE_JOINTS.items():
             out[f"{leg}_{j}"] = f"{leg}_{child}"
         for j, (_, body_b, _) in LOOP_JOINTS.items():

@@ -59,6 +59,7 @@ def run(*, out_dir: str | Path, geometry: str | Path = REFERENCE_GEOMETRY_FILE,
     input (nothing is written then)."""
     from exodrake.interop import opensim as ox
     from exodrake.dynamics.inverse_dynamics import human_body_masses
+    from exodrake.machine.topology import sole_body
 
     geometry_file = Path(geometry)
     leg = load_geometry(geometry_file)
@@ -84,8 +85,10 @@ def run(*, out_dir: str | Path, geometry: str | Path = REFERENCE_GEOMETRY_FILE,
         segments = human_segments(patient, leg)
         extra = human_body_masses(leg, segments)
         patient_text = (f"Patient {patient.patient_mass_kg:g} kg, {patient.patient_height_m:g} "
-                        f"m ({patient.anthropometry}): thigh on <leg>_thigh_FGL, shank and "
-                        "foot on <leg>_shank_LKM (exodrake.dynamics.inverse_dynamics.human_body_masses).")
+                        f"m ({patient.anthropometry}): thigh on <leg>_thigh_FGL, "
+                        + ("shank and foot on <leg>_shank_LKM" if sole_body(leg.ankle.kind)
+                           == "shank_LKM" else "shank on <leg>_shank_LKM, foot on <leg>_sole")
+                        + " (exodrake.dynamics.inverse_dynamics.human_body_masses).")
     osim = ox.osim_text(leg, extra_masses=extra, source=source_label(geometry_file),
                         patient=patient_text)
     time_s, coords = ox.coordinates_over_revolution(leg, samples, crank_speed_rad_s)
