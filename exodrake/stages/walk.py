@@ -29,7 +29,12 @@ nothing is left behind):
   from the ground), ``<leg>_contact_area_m2``, ``<leg>_contact_peak_pressure_Pa``,
   ``<leg>_slip_speed_m_s``; ``loop_gap_m``; ``kinetic_energy_J``,
   ``potential_energy_J``, ``shaft_work_J``, ``contact_work_J``,
-  ``harness_work_J`` (cumulative from t = 0).
+  ``harness_work_J`` (cumulative from t = 0).  A sprung ankle
+  (:class:`exodrake.machine.geometry.Ankle`) adds its joint ``<leg>_ankle`` (shank
+  to sole, at M) to the joints and per leg ``<leg>_ankle_angle_rad``,
+  ``<leg>_ankle_rate_rad_s``, ``<leg>_ankle_torque_Nm`` (on the sole, about the
+  ankle axis: spring, damper and stop) and ``<leg>_sole_pitch_rad``
+  (:mod:`exodrake.walking.sole_figures`).
 - ``summary.json``: distance, steps, step length and height, duty factor, slip
   distance per leg (``slip_distance_m``: the sole's slip speed integrated while
   it carries more than 1 % of the weight), the frame's height range after the
@@ -84,7 +89,6 @@ from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, geometry_to_yaml,
 from exodrake.provenance import REPO_ROOT
 from exodrake.machine.kinematics import crank_samples, solve_leg
 from exodrake.machine.gait import gait_metrics
-from exodrake.dynamics.inverse_dynamics import JOINT_NAMES
 from exodrake.machine.kinematics import pin_relative_angles
 from exodrake.results.limits import Limits, check_limits, load_limits
 from exodrake.walking.hazards import (HAZARD_GAP_LIMIT_M, HAZARD_NAMES, HAZARDS, OBSTACLE_REVOLUTION,
@@ -362,7 +366,7 @@ def walk_table(result: WalkResult) -> pd.DataFrame:
               "crank_speed_rad_s": result.crank_speed_rad_s,
               "crank_torque_Nm": result.crank_torque_Nm,
               "crank_power_W": result.crank_torque_Nm * result.crank_speed_rad_s})
-    for name in JOINT_NAMES:
+    for name in result.reaction_F_W:  # JOINT_NAMES, and a sprung ankle's after each knee
         F_W, F_L = result.reaction_F_W[name], result.reaction_F_link[name]
         c.update({f"{name}_Fx_N": F_W[:, 0], f"{name}_Fz_N": F_W[:, 2],
                   f"{name}_F_N": np.hypot(F_W[:, 0], F_W[:, 2]),
@@ -377,6 +381,10 @@ def walk_table(result: WalkResult) -> pd.DataFrame:
               "potential_energy_J": result.potential_energy_J,
               "shaft_work_J": result.shaft_work_J, "contact_work_J": result.contact_work_J,
               "harness_work_J": result.harness_work_J})
+    for leg, q in result.ankle_angle_rad.items():  # a sprung ankle's (none if rigid)
+        c.update({f"{leg}_ankle_angle_rad": q, f"{leg}_ankle_rate_rad_s": result.ankle_rate_rad_s[leg],
+                  f"{leg}_ankle_torque_Nm": result.ankle_torque_Nm[leg],
+                  f"{leg}_sole_pitch_rad": result.sole_pitch_rad[leg]})
     return pd.DataFrame(c)
 
 

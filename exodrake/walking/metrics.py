@@ -29,7 +29,7 @@ import numpy as np
 
 from exodrake.machine.topology import LEGS
 from exodrake.walking import bearings as iso281
-from exodrake.dynamics.inverse_dynamics import JOINT_NAMES
+from exodrake.machine.topology import ANKLE_JOINT
 from exodrake.walking.joint_loads import MOVING_AVERAGE_WINDOW_S, robust_figures
 from exodrake.walking.pin_force_recorder import (ROUTE_AGREEMENT_TOLERANCE,
                                               SHAFT_TORQUE_AGREEMENT_TOLERANCE)
@@ -291,7 +291,7 @@ def walk_steps_table(result: WalkResult):
 
     loads = result.joint_loads
     c = {"time_s": loads.step_time_s}
-    c.update({f"{name}_F_N": loads.magnitude_N[:, j] for j, name in enumerate(JOINT_NAMES)})
+    c.update({f"{name}_F_N": loads.magnitude_N[:, j] for j, name in enumerate(loads.peak)})
     c["crank_torque_Nm"] = loads.step_crank_torque_Nm
     c["crank_speed_rad_s"] = loads.step_crank_speed_rad_s
     c.update({f"{leg}_contact_normal_N": loads.step_contact_normal_N[leg] for leg in LEGS})
@@ -332,8 +332,10 @@ def bearing_summary(result: WalkResult, config: WalkConfig, limits: Limits,
     revs = [r for r in steady_revolutions(n_complete) if r < loads.cube_rotation_sum.shape[0]]
     crank_rpm = config.crank_speed_rad_s * 60.0 / (2.0 * math.pi)
     out = {}
-    for j, name in enumerate(JOINT_NAMES):
+    for j, name in enumerate(loads.peak):  # the model's joints, JOINT_NAMES' order
         base = name if name in limits.bearings else name.split("_", 1)[1]
+        if base == ANKLE_JOINT[0] and base not in limits.bearings:
+            continue  # a sprung ankle's pin has no fitted bearing in the limits file
         bearing = limits.bearings[base]
         rating = iso281.BEARING_KINDS[bearing.kind]
         C = iso281.pin_dynamic_rating_N(bearing.dynamic_rating_C_N, bearing.count,
