@@ -266,6 +266,10 @@ class WalkResult:
     ankle_initial_angle_rad: dict = dataclasses.field(default_factory=dict)
     ankle_step_rate_rad_s: dict = dataclasses.field(default_factory=dict)
     ankle: object = None  # the geometry's exodrake.machine.geometry.Ankle
+    #: Per leg, the rows where Drake's reaction port was read and a sprung ankle's
+    #: torque on the sole about its axis there, from the port [N m].
+    ankle_port_rows: dict = dataclasses.field(default_factory=dict)
+    ankle_port_torque_Nm: dict = dataclasses.field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
@@ -307,6 +311,10 @@ class WalkRecorder:
                                        plant.GetPositions(ctx), plant.GetVelocities(ctx),
                                        crank_velocity_index=probe.crank.velocity_start())
         self.tree_port = list(self.loads_model.tree_port_index)
+        self.ankle_port = {leg: int(walker.machine.joint(f"{leg}_{ANKLE_JOINT[0]}").index())
+                           for leg in walker.machine.legs} \
+            if has_sole_body(walker.machine.ankle_kind) else {}
+        self._ankle_port = {leg: [] for leg in self.ankle_port}  # (row, torque [N m])
         self.loop_gaps = LoopGaps(self.loads_model, ne)
         self.widest_gap_cut = ""  # the closure of the last row's largest gap
         self.z0_m = probe.frame_z.get_translation(ctx)
@@ -390,6 +398,11 @@ class WalkRecorder:
         if len(rows["t"]) % PORT_ROWS == 1 or PORT_ROWS == 1:
             reactions = self.reaction_port.Eval(ctx)
             self.loads.row_port([reactions[i].translational() for i in self.tree_port])
+            # A sprung ankle's torque on the sole about its axis -y (Jc is the sole's
+            # frame, y along W's): spring, damper and stop, as the port has them.
+            for leg, i in self.ankle_port.items():
+                self._ankle_port[leg].append((len(rows["t"]) - 1,
+                                              -float(reactions[i].rotational()[1])))
         else:
             self.loads.row_port(None)
         self._row_step.append(self.steps - 1)
@@ -489,6 +502,9 @@ class WalkRecorder:
                 out.ankle_torque_Nm[leg] = recorded.step_ankle_torque_Nm[leg][steps].copy()
                 out.ankle_initial_angle_rad[leg] = float(self.loads.initial_q[iq])
                 out.ankle_step_rate_rad_s[leg] = v_steps[:, iv].copy()
+                rows_torques = [(r, tau) for r, tau in self._ankle_port[leg] if r < n]
+                out.ankle_port_rows[leg] = np.array([r for r, _ in rows_torques], dtype=int)
+                out.ankle_port_torque_Nm[leg] = np.array([tau for _, tau in rows_torques])
 
     def result(self, wall_time_s: float, steps_taken: int, upper_body_mass_kg: float
                ) -> WalkResult:

@@ -19,7 +19,10 @@ joint alone, as Drake's discrete plant applies it in a step from (q0, v0) to
     tau_law = -k (q0 - q_n) - c v+                                        (A1)
 
 The residual (largest |tau_NE - tau_law| over the rows off the stops, relative to
-the largest |tau_NE|) is the check.
+the largest |tau_NE|) is the check; and on every row, stops included, Drake's
+reaction port gives the joint's torque a third way (``port_residual``: largest
+|tau_NE - tau_port| at the rows where the port was read, absolute and relative
+to the largest |tau_NE|).
 
 The energy the ankle holds and dissipates
 -----------------------------------------
@@ -99,6 +102,11 @@ def ankle_figures(result, ankle, in_contact: dict) -> dict:
             f"{leg}_spring_law_residual_Nm": resid,
             f"{leg}_spring_law_residual_relative": resid / peak if peak > 0 else math.nan,
         })
+        rows = result.ankle_port_rows.get(leg)
+        if rows is not None and rows.size:
+            port = float(np.max(np.abs(tau_ne[rows] - result.ankle_port_torque_Nm[leg])))
+            out[f"{leg}_port_residual_Nm"] = port
+            out[f"{leg}_port_residual_relative"] = port / peak if peak > 0 else math.nan
     return out
 
 

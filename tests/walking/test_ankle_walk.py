@@ -16,6 +16,10 @@ from tests.helpers import sprung_geometry
 #: (A1) of exodrake.walking.sole_figures off the stops, relative to the ankle's
 #: peak torque: measured 1e-4 (SAP's residual, as the pins'); 10x allowed.
 SPRING_LAW_TOLERANCE = 1e-3
+#: Newton-Euler of the sole against Drake's reaction port of the ankle joint, at
+#: the rows where the port was read, relative to the peak: measured 1.5e-14 (the
+#: sole is a leaf: both balance the same body with the same contact force).
+PORT_TOLERANCE = 1e-9
 
 
 @pytest.fixture(scope="module")
@@ -40,6 +44,12 @@ def test_ankle_torque_by_newton_euler_is_the_spring_damper_law(summary):
     for leg in ("left", "right"):
         assert summary["ankle"][f"{leg}_spring_law_residual_relative"] <= SPRING_LAW_TOLERANCE
         assert summary["ankle"][f"{leg}_peak_torque_Nm"] > 0.1  # the check is not vacuous
+
+
+def test_ankle_torque_by_newton_euler_is_drakes_reaction_port(walk, summary):
+    for leg in ("left", "right"):
+        assert walk.ankle_port_rows[leg].size >= 20
+        assert summary["ankle"][f"{leg}_port_residual_relative"] <= PORT_TOLERANCE
 
 
 def test_every_body_balances_and_the_routes_agree(summary):
