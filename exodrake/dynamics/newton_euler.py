@@ -203,17 +203,21 @@ def machine_kinematics(geometry: LegGeometry, crank_angle_rad, crank_rate_rad_s,
 
 
 def _held_sole_motion(geometry: LegGeometry, shank: BodyMotion) -> BodyMotion:
-    """The sole frame S of a sprung ankle held at its neutral angle: fixed on the
-    shank, S at p_L9So and turned by the neutral angle from the rigid sole's
-    pitch (R_L9S = R_y(pitch), i.e. -pitch counter-clockwise)."""
-    p_L9So, pitch = sole_pose(geometry)
-    uv = np.array([p_L9So[0], p_L9So[2]])
-    r = _rotate(shank.theta, uv)
+    """The sole frame S of a sprung ankle held at its neutral angle q_n: fixed on
+    the shank, turned about M by q_n from where the rigid ankle holds it (R_L9S =
+    R_y(pitch), i.e. -pitch counter-clockwise), so its origin is
+    p_So = p_M - R(theta_S) (u_M, v_M) with (u_M, v_M) the point M in S."""
+    from exodrake.machine.mass_properties import ankle_point_in_sole
+
+    _, pitch = sole_pose(geometry)
+    theta = shank.theta - pitch + geometry.ankle.neutral_angle_rad
+    p_SoM = ankle_point_in_sole(geometry)
+    p_M = shank.p_WO + _rotate(shank.theta, geometry.points.M_on_LK.array())
+    r = p_M - _rotate(theta, np.array([p_SoM[0], p_SoM[2]])) - shank.p_WO  # p_So - p_L
     return BodyMotion(shank.p_WO + r, shank.v_WO + shank.omega[:, None] * _perp(r),
                       shank.a_WO + shank.alpha[:, None] * _perp(r)
                       - (shank.omega ** 2)[:, None] * r,
-                      shank.theta - pitch + geometry.ankle.neutral_angle_rad,
-                      shank.omega, shank.alpha)
+                      theta, shank.omega, shank.alpha)
 
 
 def _rotate(theta: np.ndarray, uv: np.ndarray) -> np.ndarray:

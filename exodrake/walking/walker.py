@@ -19,7 +19,7 @@ from exodrake.machine.geometry import LegGeometry
 from exodrake.model.loop_kinematics import LoopKinematics
 from exodrake.machine.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, MassProperties,
                                               sole_pose)
-from exodrake.machine.topology import has_sole_body, sole_body
+from exodrake.machine.topology import ANKLE_JOINT, SOLE, has_sole_body, sole_body
 from exodrake.model.plant import Machine, add_machine, build_plant
 from exodrake.walking.config import GRAVITY_M_S2, WalkConfig, validate_walk_config
 from exodrake.walking.recorder import Probe, add_walk_logs
@@ -236,7 +236,8 @@ def set_initial_state(walker: Walker, root_context, crank_speed_rad_s: float,
                       frame_z_m: float | None = None) -> None:
     """Crank at the start angle with its closed-chain rates, patient masses, the frame at
     ``frame_z_m`` (default: the lowest sole corner touching the ground) with the
-    lower foot at rest (see the module docstring)."""
+    lower foot at rest (see the module docstring); on a sprung ankle that foot's sole
+    level and not turning (:func:`_level_sole_at_rest`)."""
     from pydrake.multibody.tree import JointIndex
 
     plant, machine, geometry = walker.plant, walker.machine, walker.geometry
@@ -261,9 +262,28 @@ def set_initial_state(walker: Walker, root_context, crank_speed_rad_s: float,
     probe = Probe(walker)
     low_leg, z_low = min(((leg, probe.sole_lowest_z_m(ctx, leg)) for leg in machine.legs),
                          key=lambda item: item[1])
+    if has_sole_body(geometry.ankle.kind):
+        _level_sole_at_rest(walker, ctx, low_leg)
+        z_low = probe.sole_lowest_z_m(ctx, low_leg)
     v_M = probe.point_velocity_W(ctx, low_leg, probe.p_L9M)
     plant.GetJointByName("frame_z").set_translation(ctx, -z_low if frame_z_m is None
                                                     else frame_z_m)
     if not config.start_frame_at_rest:
         plant.GetJointByName("frame_x").set_translation_rate(ctx, -v_M[0])
         plant.GetJointByName("frame_z").set_translation_rate(ctx, -v_M[2])
+
+
+def _level_sole_at_rest(walker: Walker, ctx, leg: str) -> None:
+    """A sprung ankle's start: the leg that stands first gets its sole level (S
+    parallel to W) and not turning, as the floor will hold it, by its ankle angle
+    and rate; the other ankle stays at its neutral angle.  The sole's pitch about
+    +y is the shank's less the ankle angle (axis -y), so the angle moves by the
+    sole's pitch and the rate equals the shank's pitch rate."""
+    plant, machine = walker.plant, walker.machine
+    ankle = machine.joint(f"{leg}_{ANKLE_JOINT[0]}")
+    R_WS = plant.EvalBodyPoseInWorld(ctx, machine.body(f"{leg}_{SOLE}")).rotation().matrix()
+    theta_S = float(np.arctan2(R_WS[0, 2], R_WS[0, 0]))
+    ankle.set_angle(ctx, ankle.get_angle(ctx) + theta_S)
+    w_shank = plant.EvalBodySpatialVelocityInWorld(
+        ctx, machine.body(f"{leg}_shank_LKM")).rotational()[1]
+    ankle.set_angular_rate(ctx, float(w_shank))

@@ -83,3 +83,24 @@ def test_at_rest_the_ankle_holds_the_weight_of_sole_and_foot_about_M():
     expected = sole.mass_kg * ne.GRAVITY_M_S2 * (dx_cm - dx_M)
     scale = sole.mass_kg * ne.GRAVITY_M_S2 * 0.01
     assert np.max(np.abs(result.ankle_torque_Nm["left"] - expected)) <= STATICS_REL * scale
+
+
+def test_a_turned_neutral_angle_is_the_same_by_drake_and_newton_euler():
+    """Neutral 0.08 rad (toes up): Drake's plant turns the sole about M by the
+    joint, the planar route by its own rotation of the sole frame; the two must
+    agree on the held ankle's torque and force."""
+    geometry = sprung_geometry()
+    geometry = dataclasses.replace(geometry, ankle=dataclasses.replace(
+        geometry.ankle, neutral_angle_rad=0.08))
+    motion = idm.CrankProfile(4.0).at(np.linspace(0.0, 1.5, 20))
+    model = idm.build_dynamics_model(geometry)
+    drake = idm.inverse_dynamics(model, idm.mass_context(
+        model, human_segments(PATIENT, geometry)), motion)
+    planar = ne.planar_inverse_dynamics(geometry, ne.machine_mass_properties(geometry, PATIENT),
+                                        motion.crank_angle_rad, motion.crank_speed_rad_s,
+                                        motion.crank_accel_rad_s2)
+    for leg, tau in drake.ankle_torque_Nm.items():
+        assert np.max(np.abs(planar.ankle_torque_Nm[leg] - tau)) <= ROUTES_ABS_NM
+        F = drake.joint_force_W_N[f"{leg}_ankle"]
+        assert np.max(np.abs(planar.joint_force_W_N[f"{leg}_ankle"] - F)) \
+            <= 1e-9 * np.max(np.abs(F))

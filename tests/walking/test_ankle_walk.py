@@ -90,3 +90,29 @@ def test_the_animated_foot_rides_on_the_sole_body_where_the_rigid_one_is_drawn()
     for name, ((body_r, p_r), (body_s, p_s)) in where.items():
         assert body_r.endswith("shank_LKM") and body_s.endswith("_sole")
         assert np.max(np.abs(p_r - p_s)) <= 1e-12
+
+
+@pytest.mark.parametrize("neutral_angle_rad", (0.0, 0.08))
+def test_the_standing_sole_starts_level_and_at_rest(neutral_angle_rad):
+    """Whatever the spring's neutral angle, the sole that stands first starts level
+    and not moving (a consistent start: the floor holds it so), touching the floor."""
+    import dataclasses
+
+    from exodrake.walking.recorder import Probe
+    from exodrake.walking.walker import build_walker, set_initial_state
+
+    geometry = sprung_geometry()
+    geometry = dataclasses.replace(geometry, ankle=dataclasses.replace(
+        geometry.ankle, neutral_angle_rad=neutral_angle_rad))
+    walker = build_walker(geometry, make_config(PatientConfig(75.0, 1.75), duration_s=0.1))
+    root = walker.diagram.CreateDefaultContext()
+    set_initial_state(walker, root, 4.0)
+    ctx = walker.plant.GetMyContextFromRoot(root)
+    probe = Probe(walker)
+    leg = min(walker.machine.legs, key=lambda leg_: probe.sole_lowest_z_m(ctx, leg_))
+    X, V = probe.sole_motion(ctx, leg)
+    R = X.rotation().matrix()
+    assert abs(math.atan2(R[0, 2], R[0, 0])) <= 1e-12
+    assert np.max(np.abs(V.rotational())) <= 1e-12
+    assert np.max(np.abs(V.translational())) <= 1e-12
+    assert abs(probe.sole_lowest_z_m(ctx, leg)) <= 1e-12
