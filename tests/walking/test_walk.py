@@ -79,9 +79,9 @@ def test_the_stance_sole_starts_at_rest_on_the_floor(leg, config):
     ctx = walker.plant.GetMyContextFromRoot(root)
     probe = Probe(walker)
     stance = min(walker.machine.legs, key=lambda leg_: probe.sole_lowest_z_m(ctx, leg_))
-    X_WL9, V_WL9 = probe.shank_motion(ctx, stance)
+    X_WL9, V_WL9 = probe.sole_motion(ctx, stance)  # the shank: the sole is fixed to it
     v_corners_W = [V_WL9.Shift(X_WL9.rotation().matrix() @ p).translational()
-                   for p in probe.sole_corners_L9]
+                   for p in probe.sole_corners_B]
     assert abs(V_WL9.rotational()[1]) > 0.1  # [rad/s] the sole does turn
     assert max(abs(v[0]) for v in v_corners_W) < 1e-9  # [m/s] and does not slide
 
