@@ -159,6 +159,9 @@ class DynamicsFigures:
     motor_sizing: dict = dataclasses.field(default_factory=dict)  # exodrake.dynamics.motor_sizing [unit]
     exoskeleton_moving_mass_kg: float | None = None  # [kg]
     human_mass_both_legs_kg: float | None = None  # the patient's legs carried [kg]
+    #: leg -> a sprung ankle's holding torque at its neutral angle, what the spring
+    #: must give [N m]; {} on a rigid ankle.
+    peak_ankle_torque_Nm: dict = dataclasses.field(default_factory=dict)
     # (field[, joint]) -> {"time_s", "crank_angle_rad"} of the peak
     where: dict = _not_a_figure()
 
@@ -191,6 +194,8 @@ class DynamicsFigures:
         named = {("peak_crank_torque_Nm",): peaks["crank_torque_Nm"],
                  ("peak_crank_power_W",): peaks["crank_power_W"]}
         named.update({("peak_force_N", j): p for j, p in peaks["joint_force_N"].items()})
+        named.update({("peak_ankle_torque_Nm", leg): p
+                      for leg, p in peaks.get("ankle_torque_Nm", {}).items()})
         for path, p in named.items():
             _set(out, path, p["abs_value"])
             out.where[path] = {"time_s": p["time_s"], "crank_angle_rad": p["crank_angle_rad"]}
@@ -225,6 +230,12 @@ class WalkFigures:
     step_height_per_leg_m: dict = dataclasses.field(default_factory=dict)  # [m]
     duty_factor: dict = dataclasses.field(default_factory=dict)  # leg -> [-]
     slip_distance_m: dict = dataclasses.field(default_factory=dict)  # leg -> [m]
+    #: leg -> the sole's largest rotation in W within one stance [deg]
+    sole_pitch_range_in_stance_deg: dict = dataclasses.field(default_factory=dict)
+    #: A sprung ankle's figures, "<leg>_<figure>" (exodrake.walking.sole_figures):
+    #: angles [deg], share at a stop [-], torques [N m], the spring law's residual
+    #: [N m] and [-], the springs' energy change and dampers' work [J]; {} if rigid.
+    ankle: dict = dataclasses.field(default_factory=dict)
     frame_height_range_after_first_step_m: float | None = None  # [m]
     peak_force_over_weight_carried: dict = dataclasses.field(default_factory=dict)  # [-]
     peak_force_N: dict = dataclasses.field(default_factory=dict)  # joint -> |F| [N]

@@ -29,11 +29,13 @@ import numpy as np
 
 from exodrake.machine.topology import LEGS
 from exodrake.walking import bearings as iso281
-from exodrake.dynamics.inverse_dynamics import JOINT_NAMES
+from exodrake.machine.topology import ANKLE_JOINT
 from exodrake.walking.joint_loads import MOVING_AVERAGE_WINDOW_S, robust_figures
 from exodrake.walking.pin_force_recorder import (ROUTE_AGREEMENT_TOLERANCE,
                                               SHAFT_TORQUE_AGREEMENT_TOLERANCE)
 from exodrake.walking.config import BALL_GAP_TOLERANCE_M
+from exodrake.walking.sole_figures import (ankle_energy_terms_J, ankle_figures,
+                                           sole_pitch_range_in_stance_deg)
 
 if TYPE_CHECKING:
     from exodrake.results.limits import Limits
@@ -136,12 +138,16 @@ class EnergyBudget:
 
 
 def energy_budget(result: WalkResult) -> EnergyBudget:
+    """The budget; a sprung ankle's springs' energy and dampers' work
+    (:func:`exodrake.walking.sole_figures.ankle_energy_terms_J`) are in it, both zero
+    on a rigid ankle."""
     dke = float(result.kinetic_energy_J[-1] - result.initial_kinetic_energy_J)
     dpe = float(result.potential_energy_J[-1] - result.initial_potential_energy_J)
     w_s, w_h, w_c = (float(result.shaft_work_J[-1]), float(result.harness_work_J[-1]),
                      float(result.contact_work_J[-1]))
-    residual = w_s + w_h + w_c - dke - dpe
-    flowed = abs(w_s) + abs(w_h) + abs(w_c)
+    d_spring, w_damper = ankle_energy_terms_J(result, result.ankle)
+    residual = w_s + w_h + w_c + w_damper - dke - dpe - d_spring
+    flowed = abs(w_s) + abs(w_h) + abs(w_c) + abs(w_damper)
     return EnergyBudget(w_s, w_h, w_c, dke, dpe, residual,
                         residual / flowed if flowed > 0 else math.nan)
 
@@ -165,6 +171,16 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
     peaks = joint_peaks(result)
     p_max = {leg: float(result.contact_peak_pressure_Pa[leg].max()) for leg in LEGS}
     budget = energy_budget(result)
+    threshold = CONTACT_THRESHOLD_FRACTION * result.weight_carried_N
+    in_contact = {leg: result.contact_F_W[leg][:, 2] > threshold for leg in LEGS}
+    sole = {"sole_pitch_range_in_stance_deg": {
+        leg: sole_pitch_range_in_stance_deg(result.sole_pitch_rad[leg], in_contact[leg])
+        for leg in LEGS}}
+    if result.ankle_angle_rad:
+        d_spring, w_damper = ankle_energy_terms_J(result, result.ankle)
+        sole["ankle"] = ankle_figures(result, result.ankle, in_contact)
+        sole["ankle"].update({"spring_energy_change_J": d_spring,
+                              "damper_work_J": w_damper})
     # Vertical impulse balance over whole revolutions after the first.
     later = np.zeros_like(result.time_s, dtype=bool)
     for w in windows[1:]:
@@ -218,6 +234,7 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
         "time_steps_taken": result.steps_taken,
         "checks": _walk_checks(result, budget, mean_fz),
         "paper": paper,
+        **sole,
     }
 
 
@@ -274,7 +291,7 @@ def walk_steps_table(result: WalkResult):
 
     loads = result.joint_loads
     c = {"time_s": loads.step_time_s}
-    c.update({f"{name}_F_N": loads.magnitude_N[:, j] for j, name in enumerate(JOINT_NAMES)})
+    c.update({f"{name}_F_N": loads.magnitude_N[:, j] for j, name in enumerate(loads.peak)})
     c["crank_torque_Nm"] = loads.step_crank_torque_Nm
     c["crank_speed_rad_s"] = loads.step_crank_speed_rad_s
     c.update({f"{leg}_contact_normal_N": loads.step_contact_normal_N[leg] for leg in LEGS})
@@ -288,7 +305,7 @@ def joint_peaks(result: WalkResult) -> dict:
     loads = result.joint_loads
     window = max(1, int(round(MOVING_AVERAGE_WINDOW_S / result.time_step_s)))
     out = {}
-    for j, name in enumerate(JOINT_NAMES):
+    for j, name in enumerate(loads.peak):  # the model's joints, JOINT_NAMES' order
         peak = dict(loads.peak[name])
         if loads.step_time_s.size:
             peak.update(robust_figures(loads.step_time_s,
@@ -315,8 +332,10 @@ def bearing_summary(result: WalkResult, config: WalkConfig, limits: Limits,
     revs = [r for r in steady_revolutions(n_complete) if r < loads.cube_rotation_sum.shape[0]]
     crank_rpm = config.crank_speed_rad_s * 60.0 / (2.0 * math.pi)
     out = {}
-    for j, name in enumerate(JOINT_NAMES):
+    for j, name in enumerate(loads.peak):  # the model's joints, JOINT_NAMES' order
         base = name if name in limits.bearings else name.split("_", 1)[1]
+        if base == ANKLE_JOINT[0] and base not in limits.bearings:
+            continue  # a sprung ankle's pin has no fitted bearing in the limits file
         bearing = limits.bearings[base]
         rating = iso281.BEARING_KINDS[bearing.kind]
         C = iso281.pin_dynamic_rating_N(bearing.dynamic_rating_C_N, bearing.count,

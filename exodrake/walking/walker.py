@@ -19,6 +19,7 @@ from exodrake.machine.geometry import LegGeometry
 from exodrake.model.loop_kinematics import LoopKinematics
 from exodrake.machine.mass_properties import (SOLE_LENGTH_M, SOLE_THICKNESS_M, MassProperties,
                                               sole_pose)
+from exodrake.machine.topology import ANKLE_JOINT, SOLE, has_sole_body, sole_body
 from exodrake.model.plant import Machine, add_machine, build_plant
 from exodrake.walking.config import GRAVITY_M_S2, WalkConfig, validate_walk_config
 from exodrake.walking.recorder import Probe, add_walk_logs
@@ -44,13 +45,19 @@ def _in_shank_frame(mp: MassProperties, geometry: LegGeometry) -> MassProperties
 def patient_body_masses(patient: PatientConfig, geometry: LegGeometry, machine: Machine,
                         context) -> dict[str, MassProperties]:
     """Body name -> what the patient adds to it, in that body's frame: thigh and
-    shank (+ foot) on each leg, the upper body on the frame."""
+    shank on each leg, the foot on the body that carries the sole (the shank, or a
+    sprung ankle's sole, whose frame is the sole frame S), the upper body on the
+    frame."""
     human = human_segments(patient, geometry)
-    shank = human["shank"].combined(_in_shank_frame(human["foot"], geometry))
     out = {}
     for leg in machine.legs:
         out[f"{leg}_thigh_FGL"] = human["thigh"]
-        out[f"{leg}_shank_LKM"] = shank
+        if has_sole_body(geometry.ankle.kind):
+            out[f"{leg}_shank_LKM"] = human["shank"]
+            out[f"{leg}_{sole_body(geometry.ankle.kind)}"] = human["foot"]
+        else:
+            out[f"{leg}_shank_LKM"] = human["shank"].combined(
+                _in_shank_frame(human["foot"], geometry))
     # The upper body sits over the hips; where exactly does not matter for the
     # dynamics because the frame does not rotate.  A point-like mass (small inertia).
     m_up = upper_body_mass_kg(patient)
@@ -174,7 +181,8 @@ def build_walker(geometry: LegGeometry, config: WalkConfig, *,
     # The SDF's sole properties are replaced by the configured ones.
     soles = {}
     for leg in machine.legs:
-        (gid,) = plant.GetCollisionGeometriesForBody(machine.body(f"{leg}_shank_LKM"))
+        (gid,) = plant.GetCollisionGeometriesForBody(
+            machine.body(f"{leg}_{sole_body(geometry.ankle.kind)}"))
         scene_graph.AssignRole(plant.get_source_id(), gid, sole_properties(config),
                                RoleAssign.kReplace)
         soles[leg] = gid
@@ -228,7 +236,8 @@ def set_initial_state(walker: Walker, root_context, crank_speed_rad_s: float,
                       frame_z_m: float | None = None) -> None:
     """Crank at the start angle with its closed-chain rates, patient masses, the frame at
     ``frame_z_m`` (default: the lowest sole corner touching the ground) with the
-    lower foot at rest (see the module docstring)."""
+    lower foot at rest (see the module docstring); on a sprung ankle that foot's sole
+    level and not turning (:func:`_level_sole_at_rest`)."""
     from pydrake.multibody.tree import JointIndex
 
     plant, machine, geometry = walker.plant, walker.machine, walker.geometry
@@ -253,6 +262,9 @@ def set_initial_state(walker: Walker, root_context, crank_speed_rad_s: float,
     probe = Probe(walker)
     low_leg, z_low = min(((leg, probe.sole_lowest_z_m(ctx, leg)) for leg in machine.legs),
                          key=lambda item: item[1])
+    if has_sole_body(geometry.ankle.kind):
+        _level_sole_at_rest(walker, ctx, low_leg)
+        z_low = probe.sole_lowest_z_m(ctx, low_leg)
     v_WC = stance_contact_velocity_W(probe, ctx, low_leg)
     plant.GetJointByName("frame_z").set_translation(ctx, -z_low if frame_z_m is None
                                                     else frame_z_m)
@@ -261,21 +273,40 @@ def set_initial_state(walker: Walker, root_context, crank_speed_rad_s: float,
         plant.GetJointByName("frame_z").set_translation_rate(ctx, -v_WC[2])
 
 
+def _level_sole_at_rest(walker: Walker, ctx, leg: str) -> None:
+    """A sprung ankle's start: the leg that stands first gets its sole level (S
+    parallel to W) and not turning, as the floor will hold it, by its ankle angle
+    and rate; the other ankle stays at its neutral angle.  The sole's pitch about
+    +y is the shank's less the ankle angle (axis -y), so the angle moves by the
+    sole's pitch and the rate equals the shank's pitch rate."""
+    plant, machine = walker.plant, walker.machine
+    ankle = machine.joint(f"{leg}_{ANKLE_JOINT[0]}")
+    R_WS = plant.EvalBodyPoseInWorld(ctx, machine.body(f"{leg}_{SOLE}")).rotation().matrix()
+    theta_S = float(np.arctan2(R_WS[0, 2], R_WS[0, 0]))
+    ankle.set_angle(ctx, ankle.get_angle(ctx) + theta_S)
+    w_shank = plant.EvalBodySpatialVelocityInWorld(
+        ctx, machine.body(f"{leg}_shank_LKM")).rotational()[1]
+    ankle.set_angular_rate(ctx, float(w_shank))
+
+
 def stance_contact_velocity_W(probe: Probe, ctx, leg: str) -> np.ndarray:
     """v_WC_W [m/s]: the velocity in W of the leg's sole contact point C, the
     centre of the sole's bottom face, with the frame at rest.
 
     The walk starts at the middle of the stance window, where the sole is level
-    (:func:`exodrake.machine.mass_properties.sole_pose`), so its contact patch is
+    (:func:`exodrake.machine.mass_properties.sole_pose`; a sprung ankle's sole
+    is made level, :func:`_level_sole_at_rest`), so its contact patch is
     centred on C.  Setting the frame's velocity to -v_WC puts the patch at rest
-    on the floor, as static friction holds it.  The foot point M would not do:
-    it lies a sole thickness (12 mm) above C and the shank turns (0.61 rad/s at
-    4 rad/s on the reference leg), so with M at rest the patch slides back at
-    about 7 mm/s, and friction then brings the whole frame up to speed through
-    the legs and the drive within the first 5 ms (a 29 N m, 116 W shaft peak at
-    75 kg that no later part of the walk reaches)."""
+    on the floor, as static friction holds it.  The foot point M would not do
+    on a sole fixed to the shank: it lies a sole thickness (12 mm) above C and
+    the shank turns (0.61 rad/s at 4 rad/s on the reference leg), so with M at
+    rest the patch slides back at about 7 mm/s, and friction then brings the
+    whole frame up to speed through the legs and the drive within the first
+    5 ms (a 29 N m, 116 W shaft peak at 75 kg that no later part of the walk
+    reaches).  (A sprung ankle's level sole does not turn, so there C and M
+    move alike.)"""
     from exodrake.machine.geometry import y_rotation
 
-    R_L9S = y_rotation(probe.sole_pitch)
-    p_L9C = probe.p_L9So + R_L9S @ np.array([0.0, 0.0, -0.5 * SOLE_THICKNESS_M])
-    return probe.point_velocity_W(ctx, leg, p_L9C)
+    R_BS = y_rotation(probe.sole_pitch)
+    p_BC = probe.p_BSo + R_BS @ np.array([0.0, 0.0, -0.5 * SOLE_THICKNESS_M])
+    return probe.point_motion_W(probe.sole_motion(ctx, leg), p_BC)[1]
