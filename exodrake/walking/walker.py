@@ -260,11 +260,19 @@ def set_initial_state(walker: Walker, root_context, crank_speed_rad_s: float,
         target.set_angular_rate(ctx, solution.v[0][joint.velocity_start()])
 
     probe = Probe(walker)
-    low_leg, z_low = min(((leg, probe.sole_lowest_z_m(ctx, leg)) for leg in machine.legs),
-                         key=lambda item: item[1])
     if has_sole_body(geometry.ankle.kind):
+        # The sole turns on its ankle: the leg whose ankle M is lowest stands, its
+        # sole laid level.  The other sole hangs at the spring's neutral angle and
+        # may reach lower than the standing one (a swing sole that would strike the
+        # floor): the frame then stands on whichever point is lowest, so that no
+        # sole starts inside the floor.
+        low_leg = min(machine.legs, key=lambda leg: probe.point_motion_W(
+            probe.shank_motion(ctx, leg), probe.p_L9M)[0][2])
         _level_sole_at_rest(walker, ctx, low_leg)
-        z_low = probe.sole_lowest_z_m(ctx, low_leg)
+        z_low = min(probe.sole_lowest_z_m(ctx, leg) for leg in machine.legs)
+    else:
+        low_leg, z_low = min(((leg, probe.sole_lowest_z_m(ctx, leg)) for leg in machine.legs),
+                             key=lambda item: item[1])
     v_WC = stance_contact_velocity_W(probe, ctx, low_leg)
     plant.GetJointByName("frame_z").set_translation(ctx, -z_low if frame_z_m is None
                                                     else frame_z_m)
