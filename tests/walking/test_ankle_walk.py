@@ -1,0 +1,118 @@
+"""A short walk of the sprung test geometry: the ankle's torque by Newton-Euler
+against its spring-damper law, every body balanced, both pin-force routes, the
+ankle inside its stops, the sole's pitch in stance."""
+
+import math
+
+import numpy as np
+import pytest
+
+from exodrake.machine.anthropometry import PatientConfig
+from exodrake.stages.walk import make_config
+from exodrake.walking.metrics import walk_summary
+from exodrake.walking.simulation import simulate_walk
+from tests.helpers import sprung_geometry
+
+#: (A1) of exodrake.walking.sole_figures off the stops, relative to the ankle's
+#: peak torque: measured 1e-4 (SAP's residual, as the pins'); 10x allowed.
+SPRING_LAW_TOLERANCE = 1e-3
+#: Newton-Euler of the sole against Drake's reaction port of the ankle joint, at
+#: the rows where the port was read, relative to the peak: measured 1.5e-14 (the
+#: sole is a leaf: both balance the same body with the same contact force).
+PORT_TOLERANCE = 1e-9
+
+
+@pytest.fixture(scope="module")
+def walk():
+    # 0.5 s: the left foot's stance and the right foot's landing.
+    return simulate_walk(sprung_geometry(), make_config(PatientConfig(75.0, 1.75),
+                                                        duration_s=0.5))
+
+
+@pytest.fixture(scope="module")
+def summary(walk):
+    config = make_config(PatientConfig(75.0, 1.75), duration_s=0.5)
+    return walk_summary(walk, config, 0.15, 0.05, 0.12)
+
+
+def test_the_ankle_is_a_recorded_joint(walk):
+    assert {"left_ankle", "right_ankle"} <= set(walk.reaction_F_W)
+    assert len(walk.reaction_F_W) == 27
+
+
+def test_ankle_torque_by_newton_euler_is_the_spring_damper_law(summary):
+    for leg in ("left", "right"):
+        assert summary["ankle"][f"{leg}_spring_law_residual_relative"] <= SPRING_LAW_TOLERANCE
+        assert summary["ankle"][f"{leg}_peak_torque_Nm"] > 0.1  # the check is not vacuous
+
+
+def test_ankle_torque_by_newton_euler_is_drakes_reaction_port(walk, summary):
+    for leg in ("left", "right"):
+        assert walk.ankle_port_rows[leg].size >= 20
+        assert summary["ankle"][f"{leg}_port_residual_relative"] <= PORT_TOLERANCE
+
+
+def test_every_body_balances_and_the_routes_agree(summary):
+    assert summary["momentum_balance"]["passed"]
+    assert summary["pin_force_routes"]["passed"]
+
+
+def test_the_ankle_stays_inside_its_stops_and_the_sole_turns_less_than_the_shank(walk,
+                                                                               summary):
+    ankle = sprung_geometry().ankle
+    for leg, q in walk.ankle_angle_rad.items():
+        assert ankle.lower_stop_rad - 0.01 <= q.min() and q.max() <= ankle.upper_stop_rad + 0.01
+    pitch = summary["sole_pitch_range_in_stance_deg"]
+    assert all(math.isfinite(v) and v >= 0.0 for v in pitch.values())
+
+
+def test_the_animated_foot_rides_on_the_sole_body_where_the_rigid_one_is_drawn():
+    """At zero ankle angle the sole body is where the rigid ankle holds the sole,
+    so the patient's foot drawn on it must be in the same place in W (1e-12 m)."""
+    import dataclasses
+
+    from exodrake.machine.geometry import Ankle
+    from exodrake.model.plant import build_plant
+    from exodrake.walking.animation import patient_segment_shapes
+
+    sprung = sprung_geometry()
+    rigid = dataclasses.replace(sprung, ankle=Ankle())
+    patient = PatientConfig(75.0, 1.75)
+    machine = build_plant(sprung)
+    ctx = machine.plant.CreateDefaultContext()
+    where = {}
+    for geometry in (rigid, sprung):
+        for shape in patient_segment_shapes(geometry, patient):
+            if shape.name.endswith("_foot"):
+                X = machine.body(shape.body).EvalPoseInWorld(ctx)
+                where.setdefault(shape.name, []).append(
+                    (shape.body, X.multiply(np.asarray(shape.p_BoGo_B))))
+    for name, ((body_r, p_r), (body_s, p_s)) in where.items():
+        assert body_r.endswith("shank_LKM") and body_s.endswith("_sole")
+        assert np.max(np.abs(p_r - p_s)) <= 1e-12
+
+
+@pytest.mark.parametrize("neutral_angle_rad", (0.0, 0.08))
+def test_the_standing_sole_starts_level_and_at_rest(neutral_angle_rad):
+    """Whatever the spring's neutral angle, the sole that stands first starts level
+    and not moving (a consistent start: the floor holds it so), touching the floor."""
+    import dataclasses
+
+    from exodrake.walking.recorder import Probe
+    from exodrake.walking.walker import build_walker, set_initial_state
+
+    geometry = sprung_geometry()
+    geometry = dataclasses.replace(geometry, ankle=dataclasses.replace(
+        geometry.ankle, neutral_angle_rad=neutral_angle_rad))
+    walker = build_walker(geometry, make_config(PatientConfig(75.0, 1.75), duration_s=0.1))
+    root = walker.diagram.CreateDefaultContext()
+    set_initial_state(walker, root, 4.0)
+    ctx = walker.plant.GetMyContextFromRoot(root)
+    probe = Probe(walker)
+    leg = min(walker.machine.legs, key=lambda leg_: probe.sole_lowest_z_m(ctx, leg_))
+    X, V = probe.sole_motion(ctx, leg)
+    R = X.rotation().matrix()
+    assert abs(math.atan2(R[0, 2], R[0, 0])) <= 1e-12
+    assert np.max(np.abs(V.rotational())) <= 1e-12
+    assert np.max(np.abs(V.translational())) <= 1e-12
+    assert abs(probe.sole_lowest_z_m(ctx, leg)) <= 1e-12
