@@ -28,7 +28,7 @@ def add_arguments(parser) -> None:
         "--walk-steps", type=ranged_int("--walk-steps", *WALK_STEPS_RANGE), default=0,
         metavar="N", help=f"crank revolutions the comparison walks each geometry, "
                           f"{WALK_STEPS_RANGE[0]}-{WALK_STEPS_RANGE[1]} (default 0: frame "
-                          "fixed only; about 15 s a revolution each)")
+                          "fixed only; each on its own ankle, about 15 s a revolution each)")
     parser.add_argument(
         "--out", required=True, type=Path, metavar="DIR",
         help="folder to write (geometry.yaml, targets.json, front.json, comparison/); "

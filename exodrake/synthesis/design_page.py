@@ -72,7 +72,10 @@ def _walk_rows(walks, names) -> list[str]:
             ("peak crank torque", lambda s: f"{s['peak_crank_torque_Nm']:.1f} N m"),
             ("largest pin force", lambda s: "{:.0f} N ({})".format(
                 *max(((v, k) for k, v in s["peak_force_N"].items()), key=lambda t: t[0]))),
-            ("largest loop gap", lambda s: f"{s['max_loop_gap_m']:.2e} m")]
+            ("largest loop gap", lambda s: f"{s['max_loop_gap_m']:.2e} m"),
+            ("sole pitch range in stance, left / right", lambda s: " / ".join(
+                f"{v:.1f}" for v in (s.get("sole_pitch_range_in_stance_deg") or {}).values())
+             + " deg")]
     out = [_row(["figure (walk summary)", *names]), _row(["---"] * (1 + len(names)))]
     for label, fn in rows:
         out.append(_row([label, *(fn(w["summary"]) if w["summary"] is not None
@@ -94,7 +97,6 @@ def comparison_files(geometry_path: Path, result: SynthesisResult, folder: Path,
         geometry_path, patient)
     walks = None
     if walk_steps > 0:
-        # The walk's model has the rigid sole until the ankle joint is in the model.
         walks = [cmp.walk(p, walk_steps, patient) for p in (REFERENCE_GEOMETRY_FILE,
                                                             geometry_path)]
     for name, fig in cmp.figures(ref, new, walks, "design", "reference").items():
@@ -129,11 +131,8 @@ def comparison_files(geometry_path: Path, result: SynthesisResult, folder: Path,
               "Every design the synthesis made, in order; the adopted one is marked.", "",
               *_front_rows(result)]
     if walks is not None:
-        lines += ["", f"## Walking ({walk_steps} steps, 75 kg, the walk's defaults, the rigid "
-                  "sole of the walk's model)", "",
-                  "The walk's model has no ankle joint yet: every geometry walks on a sole "
-                  "fixed to its shank, so a design for a sprung ankle walks here on a sole "
-                  "that turns with the shank through its stance.", "",
+        lines += ["", f"## Walking ({walk_steps} steps, 75 kg, the walk's defaults, each "
+                  "geometry on its own ankle)", "",
                   *_walk_rows(walks, ["reference", "design"]),
                   "", "![frame height](walk_frame_height.svg)", "",
                   "![hip and knee](walk_hip_knee.svg)"]
