@@ -116,3 +116,37 @@ def test_the_standing_sole_starts_level_and_at_rest(neutral_angle_rad):
     assert np.max(np.abs(V.rotational())) <= 1e-12
     assert np.max(np.abs(V.translational())) <= 1e-12
     assert abs(probe.sole_lowest_z_m(ctx, leg)) <= 1e-12
+
+
+def test_a_sprung_start_stands_on_the_lowest_ankle_with_no_sole_in_the_floor():
+    """The standing leg is the one whose ankle M is lowest, its sole laid level;
+    no sole point starts below the floor.  v6's swing sole hangs pitched at the
+    neutral angle and reaches lower than the standing sole: choosing the leg by
+    the soles' corners would stand on the swing leg and start the other sole
+    inside the floor."""
+    from pathlib import Path
+
+    from exodrake.machine.geometry import load_geometry
+    from exodrake.walking.recorder import Probe
+    from exodrake.walking.walker import build_walker, set_initial_state
+
+    geometry = load_geometry(Path(__file__).resolve().parents[2] / "analyses" / "geometries"
+                             / "v6_2026-12.yaml")
+    walker = build_walker(geometry, make_config(PatientConfig(75.0, 1.75), steps=1),
+                          desired_crank_speed_rad_s=0.0)
+    root = walker.diagram.CreateDefaultContext()
+    set_initial_state(walker, root, 0.0)
+    ctx = walker.plant.GetMyContextFromRoot(root)
+    probe = Probe(walker)
+    legs = walker.machine.legs
+    ankle_z = {leg: probe.point_motion_W(probe.shank_motion(ctx, leg), probe.p_L9M)[0][2]
+               for leg in legs}
+    stance = min(legs, key=ankle_z.get)
+    lowest = {leg: probe.sole_lowest_z_m(ctx, leg) for leg in legs}
+    assert min(lowest.values()) == pytest.approx(0.0, abs=1e-12)  # [m] on the floor, not in it
+    X_WS = probe.pose(ctx, probe.sole_body[stance])
+    R = X_WS.rotation().matrix()
+    assert abs(math.atan2(R[0, 2], R[0, 0])) < 1e-12  # [rad] the standing sole level
+    other = next(leg for leg in legs if leg != stance)
+    assert walker.machine.joint(f"{other}_ankle").get_angle(ctx) == \
+        pytest.approx(geometry.ankle.neutral_angle_rad, abs=1e-12)  # hanging at neutral
