@@ -245,28 +245,21 @@ def synthesize(patient_height_m: float, ankle: str = "sprung", seed: int = 1,
     best = min(front, key=_rank)
     kept = set(best.missed)
     later = []
-    for what, change in probes:
-        x, lo, hi = po.polish(best.x, stride, dataclasses.replace(asks[best.step], **change),
-                              load_weight=STEP_LOAD_WEIGHT, max_nfev=PROBE_NFEV)
+    polishes = [(f"probe from {best.step}: {what}", f"probe: {what}",
+                 dataclasses.replace(asks[best.step], **change), STEP_LOAD_WEIGHT, PROBE_NFEV)
+                for what, change in probes]
+    polishes += [(f"loads x {w:g} from {best.step}", f"loads weighted {w:g}", asks[best.step],
+                  w, LOAD_NFEV) for w in load_weights]
+    for label, short, ask, weight, nfev in polishes:
+        x, lo, hi = po.polish(best.x, stride, ask, load_weight=weight, max_nfev=nfev)
         try:
-            c = _candidate(f"probe from {best.step}: {what}", x, lo, hi, stride, ankle)
+            c = _candidate(label, x, lo, hi, stride, ankle)
         except AssemblyError as e:
-            log(f"probe {what}: dropped ({e})")
+            log(f"{short}: dropped ({e})")
             continue
         front.append(c)
         later.append(c)
-        log(_progress(f"probe: {what}", c))
-    for w in load_weights:
-        x, lo, hi = po.polish(best.x, stride, asks[best.step], load_weight=w,
-                              max_nfev=LOAD_NFEV)
-        try:
-            c = _candidate(f"loads x {w:g} from {best.step}", x, lo, hi, stride, ankle)
-        except AssemblyError as e:
-            log(f"loads weighted {w:g}: dropped ({e})")
-            continue
-        front.append(c)
-        later.append(c)
-        log(_progress(f"loads weighted {w:g}", c))
+        log(_progress(short, c))
     pool = [best] + [c for c in later if set(c.missed) <= kept
                      and c.figures["ground_stance_angle_deg"]
                      >= best.figures["ground_stance_angle_deg"] - 2.0]
