@@ -43,43 +43,29 @@ def _compliant_floor(resolution_hint_m: float):
 
     def sole(config):
         from pydrake.geometry import AddRigidHydroelasticProperties, ProximityProperties
-        from pydrake.multibody.plant import CoulombFriction
         props = ProximityProperties()
         AddRigidHydroelasticProperties(resolution_hint_m, props)
-        props.AddProperty("material", "hunt_crossley_dissipation",
-                          config.hunt_crossley_dissipation_s_m)
-        props.AddProperty("material", "relaxation_time", config.relaxation_time_s)
-        props.AddProperty("material", "coulomb_friction",
-                          CoulombFriction(config.mu_static, config.mu_dynamic))
-        return props
+        return walker.add_contact_material(props, config)
 
     def ground(config):
         from pydrake.geometry import (AddCompliantHydroelasticPropertiesForHalfSpace,
                                       ProximityProperties)
-        from pydrake.multibody.plant import CoulombFriction
         props = ProximityProperties()
         AddCompliantHydroelasticPropertiesForHalfSpace(0.5 * SOLE_THICKNESS_M,
                                                        config.hydroelastic_modulus_Pa, props)
-        props.AddProperty("material", "hunt_crossley_dissipation",
-                          config.hunt_crossley_dissipation_s_m)
-        props.AddProperty("material", "relaxation_time", config.relaxation_time_s)
-        props.AddProperty("material", "coulomb_friction",
-                          CoulombFriction(config.mu_static, config.mu_dynamic))
-        return props
+        return walker.add_contact_material(props, config)
 
     walker.sole_properties = sole
-    walker._ground_properties = ground
+    walker.ground_properties = ground
 
 
 def _triangles():
-    import exodrake.walking.walker as walker
     from pydrake.multibody.plant import AddMultibodyPlant as add
     import pydrake.multibody.plant as mbp
 
     def patched(config, builder):
         config.contact_surface_representation = "triangle"
         return add(config, builder)
-    walker_add = mbp.AddMultibodyPlant
     mbp.AddMultibodyPlant = patched  # build_walker imports it from the module at call time
 
 

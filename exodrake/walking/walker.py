@@ -92,11 +92,19 @@ class Walker:
 def sole_properties(config: WalkConfig):
     """The sole's compliant hydroelastic proximity properties and friction of ``config``."""
     from pydrake.geometry import AddCompliantHydroelasticProperties, ProximityProperties
-    from pydrake.multibody.plant import CoulombFriction
 
     props = ProximityProperties()
     # Boxes are not tessellated by resolution; the hint is required but unused.
     AddCompliantHydroelasticProperties(SOLE_THICKNESS_M, config.hydroelastic_modulus_Pa, props)
+    return add_contact_material(props, config)
+
+
+def add_contact_material(props, config: WalkConfig):
+    """``props`` with the compliant contact's material of ``config``: Hunt-Crossley
+    dissipation [s/m], the lagged model's relaxation time [s] and Coulomb
+    friction (static, dynamic) [-]."""
+    from pydrake.multibody.plant import CoulombFriction
+
     props.AddProperty("material", "hunt_crossley_dissipation",
                       config.hunt_crossley_dissipation_s_m)
     props.AddProperty("material", "relaxation_time", config.relaxation_time_s)
@@ -105,7 +113,8 @@ def sole_properties(config: WalkConfig):
     return props
 
 
-def _ground_properties(config: WalkConfig):
+def ground_properties(config: WalkConfig):
+    """The floor's rigid hydroelastic proximity properties and friction of ``config``."""
     from pydrake.geometry import AddRigidHydroelasticProperties, ProximityProperties
     from pydrake.multibody.plant import CoulombFriction
 
@@ -124,7 +133,7 @@ def _register_floor(plant, geometry: LegGeometry, config: WalkConfig) -> None:
     from pydrake.math import RigidTransform
 
     def box(name, x0, x1, y0, y1, z_top, depth=0.05):
-        props = _ground_properties(config)
+        props = ground_properties(config)
         pose = RigidTransform([0.5 * (x0 + x1), 0.5 * (y0 + y1), z_top - 0.5 * depth])
         return plant.RegisterCollisionGeometry(plant.world_body(), pose,
                                                Box(x1 - x0, y1 - y0, depth), name, props)
@@ -135,7 +144,7 @@ def _register_floor(plant, geometry: LegGeometry, config: WalkConfig) -> None:
     kind = hazard.kind if hazard is not None else ""
     floor_z = -hazard.height_m if kind == "step_down" else 0.0
     plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform([0.0, 0.0, floor_z]),
-                                    HalfSpace(), "ground", _ground_properties(config))
+                                    HalfSpace(), "ground", ground_properties(config))
     if kind not in ("obstacle", "step_down"):
         return None
     landing = first_landing(geometry, config.crank_speed_rad_s,
