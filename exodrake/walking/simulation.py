@@ -64,9 +64,10 @@ paper ("this frame is allowed to translate vertically and horizontally").
   ``analyses/walk_timestep_study.json``, 2 steps of the reference geometry):
   the largest step whose halving changes the peak hip and knee forces by < 2 %
   and whose ball-constraint loop gap (about a dt^2) stays within 1e-5 m.  On the
-  v1 geometry the study showed that halving 0.5 ms changes the peaks by 3.3 %
-  and 2.9 % (gap 1.03e-5 m), halving 0.25 ms by 0.7 % and 1.0 % (gap 2.5e-6 m):
-  the peaks, not only the gap, converge at 0.25 ms and not at 0.5 ms.
+  v1 geometry with its fitted bearings and the in-stride start, halving 0.5 ms
+  changes the hip and knee peaks by 1.6 % and 2.2 % (gap 5.2e-6 m), halving
+  0.25 ms by 1.0 % and 1.0 % (gap 1.4e-6 m): the knee's peak, not the gap,
+  binds at 0.5 ms.
 
 Initial state: at t = 0 the crank is at the angle where the left foot is in the
 middle of its stance (:func:`start_crank_angle_rad`; the set point is
