@@ -205,9 +205,11 @@ def load_residuals(x, stride: Stride, pin_scale_N: float, torque_scale_Nm: float
 
 
 def polish(x0, stride: Stride, ask: Ask = Ask(), load_weight: float = 0.0,
-           max_nfev: int = 400, scales=(1000.0, 10.0)):
+           max_nfev: int = 400, scales=(1000.0, 10.0), extra=None):
     """Bounded least squares from ``x0`` in :func:`box_about` on the kinematic
-    residuals and, weighted by ``load_weight``, the load residuals; (x, lo, hi)."""
+    residuals, ``extra(x)`` when given (more residuals of the design vector, e.g.
+    :mod:`exodrake.synthesis.double_support`'s) and, weighted by ``load_weight``,
+    the load residuals; (x, lo, hi)."""
     from scipy.optimize import least_squares
 
     lo, hi = box_about(x0, stride)
@@ -215,6 +217,8 @@ def polish(x0, stride: Stride, ask: Ask = Ask(), load_weight: float = 0.0,
 
     def residuals(x):
         r = kinematic_residuals(x, stride, ask)
+        if extra is not None:
+            r = np.concatenate([r, extra(x)])
         if load_weight > 0.0:
             r = np.concatenate([r, load_weight * load_residuals(x, stride, *scales)])
         return r
