@@ -7,57 +7,57 @@
 # frame), and analyses/limits.yaml names the same bearings.
 # Sized for the walk of a 200 kg patient (5 steps, body-weight support 40 %,
 # `exodrake walk --patient-mass 200 --steps 5 --no-animation --out DIR`, geometry
-# sha256 a9fc920c7fdb):
-#   B       2 x HK1012      9.0 g  peak   4222 N (right_B), s0  3.43 >= 3, L10h 7.5e+04 h
-#   C       2 x HK1012      9.0 g  peak   4394 N (left_C), s0  3.30 >= 3, L10h 7.55e+05 h
-#   D       2 x HK1012      9.0 g  peak   4097 N (left_D), s0  3.54 >= 3, L10h 6.76e+05 h
-#   E       2 x HK1012      9.0 g  peak   4393 N (left_E), s0  3.30 >= 3, L10h 1.29e+06 h
-#   F6      2 x HK0810C     6.4 g  peak   1582 N (left_F6), s0  4.99 >= 3, L10h 2.92e+06 h
-#   G       2 x HK1012      9.0 g  peak   3665 N (right_G), s0  3.96 >= 3, L10h 5.95e+05 h
-#   H       2 x HK0810C     6.4 g  peak   1980 N (left_H), s0  3.99 >= 3, L10h 6.43e+05 h
-#   I       2 x HK0810C     6.4 g  peak   1980 N (left_I), s0  3.99 >= 3, L10h 1.78e+06 h
-#   J       2 x HK0810C     6.4 g  peak    773 N (left_J), s0 10.22 >= 3, L10h 8.75e+06 h
-#   K       2 x HK0810C     6.4 g  peak    773 N (left_K), s0 10.22 >= 3, L10h 1.71e+07 h
-#   hip     2 x HK1010      7.6 g  peak   2863 N (left_hip), s0  3.56 >= 3, L10h 8.52e+05 h
-#   knee    2 x HK0810C     6.4 g  peak   2191 N (right_knee), s0  3.61 >= 3, L10h 7.53e+05 h
-#   shaft_A 2 x 6005      160.0 g  peak   4227 N (shaft_A), s0  3.10 >= 2, L10h 2.22e+05 h
+# sha256 0740bbf75656):
+#   B       2 x HK1010      7.6 g  peak   2776 N (right_B), s0  3.67 >= 3, L10h 1.36e+05 h
+#   C       2 x HK1012      9.0 g  peak   4720 N (left_C), s0  3.07 >= 3, L10h 1.56e+05 h
+#   D       2 x HK0810C     6.4 g  peak   2142 N (right_D), s0  3.69 >= 3, L10h 2.01e+06 h
+#   E       2 x HK1012      9.0 g  peak   4719 N (left_E), s0  3.07 >= 3, L10h 1.39e+05 h
+#   F6      2 x HK1010      7.6 g  peak   3336 N (right_F6), s0  3.06 >= 3, L10h 1.1e+05 h
+#   G       2 x HK1010      7.6 g  peak   3009 N (right_G), s0  3.39 >= 3, L10h 4.82e+05 h
+#   H       2 x HK1010      7.6 g  peak   2926 N (left_H), s0  3.49 >= 3, L10h 1.46e+05 h
+#   I       2 x HK1010      7.6 g  peak   2926 N (left_I), s0  3.49 >= 3, L10h 4.48e+05 h
+#   J       2 x HK1010      7.6 g  peak   3069 N (right_J), s0  3.32 >= 3, L10h 1.78e+05 h
+#   K       2 x HK1010      7.6 g  peak   3071 N (right_K), s0  3.32 >= 3, L10h 2.98e+05 h
+#   hip     2 x HK1012      9.0 g  peak   4545 N (right_hip), s0  3.19 >= 3, L10h 8.45e+05 h
+#   knee    2 x HK1010      7.6 g  peak   2753 N (right_knee), s0  3.70 >= 3, L10h 1.35e+06 h
+#   shaft_A 2 x 6005      160.0 g  peak   2820 N (shaft_A), s0  4.64 >= 2, L10h 4.9e+05 h
 bearings:
   shaft_A: {designation: "6005", kind: deep_groove_ball, count: 2, mass_kg: 0.08, bore_m: 0.025,
       outer_diameter_m: 0.047, width_m: 0.012, dynamic_rating_C_N: 11900.0,
       static_rating_C0_N: 6550.0, source: "SKF General Catalogue (RU), deep groove ball bearings, p. 306"}
-  B: {designation: "HK1012", kind: drawn_cup_needle, count: 2, mass_kg: 0.0045, bore_m: 0.01,
-      outer_diameter_m: 0.014, width_m: 0.012, dynamic_rating_C_N: 5900.0,
-      static_rating_C0_N: 7250.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
+  B: {designation: "HK1010", kind: drawn_cup_needle, count: 2, mass_kg: 0.0038, bore_m: 0.01,
+      outer_diameter_m: 0.014, width_m: 0.01, dynamic_rating_C_N: 4500.0,
+      static_rating_C0_N: 5100.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
   C: {designation: "HK1012", kind: drawn_cup_needle, count: 2, mass_kg: 0.0045, bore_m: 0.01,
       outer_diameter_m: 0.014, width_m: 0.012, dynamic_rating_C_N: 5900.0,
       static_rating_C0_N: 7250.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
-  D: {designation: "HK1012", kind: drawn_cup_needle, count: 2, mass_kg: 0.0045, bore_m: 0.01,
-      outer_diameter_m: 0.014, width_m: 0.012, dynamic_rating_C_N: 5900.0,
-      static_rating_C0_N: 7250.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
+  D: {designation: "HK0810C", kind: drawn_cup_needle, count: 2, mass_kg: 0.0032, bore_m: 0.008,
+      outer_diameter_m: 0.012, width_m: 0.01, dynamic_rating_C_N: 3850.0,
+      static_rating_C0_N: 3950.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
   E: {designation: "HK1012", kind: drawn_cup_needle, count: 2, mass_kg: 0.0045, bore_m: 0.01,
       outer_diameter_m: 0.014, width_m: 0.012, dynamic_rating_C_N: 5900.0,
       static_rating_C0_N: 7250.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
-  F6: {designation: "HK0810C", kind: drawn_cup_needle, count: 2, mass_kg: 0.0032, bore_m: 0.008,
-      outer_diameter_m: 0.012, width_m: 0.01, dynamic_rating_C_N: 3850.0,
-      static_rating_C0_N: 3950.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
-  G: {designation: "HK1012", kind: drawn_cup_needle, count: 2, mass_kg: 0.0045, bore_m: 0.01,
-      outer_diameter_m: 0.014, width_m: 0.012, dynamic_rating_C_N: 5900.0,
-      static_rating_C0_N: 7250.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
-  H: {designation: "HK0810C", kind: drawn_cup_needle, count: 2, mass_kg: 0.0032, bore_m: 0.008,
-      outer_diameter_m: 0.012, width_m: 0.01, dynamic_rating_C_N: 3850.0,
-      static_rating_C0_N: 3950.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
-  I: {designation: "HK0810C", kind: drawn_cup_needle, count: 2, mass_kg: 0.0032, bore_m: 0.008,
-      outer_diameter_m: 0.012, width_m: 0.01, dynamic_rating_C_N: 3850.0,
-      static_rating_C0_N: 3950.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
-  J: {designation: "HK0810C", kind: drawn_cup_needle, count: 2, mass_kg: 0.0032, bore_m: 0.008,
-      outer_diameter_m: 0.012, width_m: 0.01, dynamic_rating_C_N: 3850.0,
-      static_rating_C0_N: 3950.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
-  K: {designation: "HK0810C", kind: drawn_cup_needle, count: 2, mass_kg: 0.0032, bore_m: 0.008,
-      outer_diameter_m: 0.012, width_m: 0.01, dynamic_rating_C_N: 3850.0,
-      static_rating_C0_N: 3950.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
-  hip: {designation: "HK1010", kind: drawn_cup_needle, count: 2, mass_kg: 0.0038, bore_m: 0.01,
+  F6: {designation: "HK1010", kind: drawn_cup_needle, count: 2, mass_kg: 0.0038, bore_m: 0.01,
       outer_diameter_m: 0.014, width_m: 0.01, dynamic_rating_C_N: 4500.0,
       static_rating_C0_N: 5100.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
-  knee: {designation: "HK0810C", kind: drawn_cup_needle, count: 2, mass_kg: 0.0032, bore_m: 0.008,
-      outer_diameter_m: 0.012, width_m: 0.01, dynamic_rating_C_N: 3850.0,
-      static_rating_C0_N: 3950.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
+  G: {designation: "HK1010", kind: drawn_cup_needle, count: 2, mass_kg: 0.0038, bore_m: 0.01,
+      outer_diameter_m: 0.014, width_m: 0.01, dynamic_rating_C_N: 4500.0,
+      static_rating_C0_N: 5100.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
+  H: {designation: "HK1010", kind: drawn_cup_needle, count: 2, mass_kg: 0.0038, bore_m: 0.01,
+      outer_diameter_m: 0.014, width_m: 0.01, dynamic_rating_C_N: 4500.0,
+      static_rating_C0_N: 5100.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
+  I: {designation: "HK1010", kind: drawn_cup_needle, count: 2, mass_kg: 0.0038, bore_m: 0.01,
+      outer_diameter_m: 0.014, width_m: 0.01, dynamic_rating_C_N: 4500.0,
+      static_rating_C0_N: 5100.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
+  J: {designation: "HK1010", kind: drawn_cup_needle, count: 2, mass_kg: 0.0038, bore_m: 0.01,
+      outer_diameter_m: 0.014, width_m: 0.01, dynamic_rating_C_N: 4500.0,
+      static_rating_C0_N: 5100.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
+  K: {designation: "HK1010", kind: drawn_cup_needle, count: 2, mass_kg: 0.0038, bore_m: 0.01,
+      outer_diameter_m: 0.014, width_m: 0.01, dynamic_rating_C_N: 4500.0,
+      static_rating_C0_N: 5100.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
+  hip: {designation: "HK1012", kind: drawn_cup_needle, count: 2, mass_kg: 0.0045, bore_m: 0.01,
+      outer_diameter_m: 0.014, width_m: 0.012, dynamic_rating_C_N: 5900.0,
+      static_rating_C0_N: 7250.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
+  knee: {designation: "HK1010", kind: drawn_cup_needle, count: 2, mass_kg: 0.0038, bore_m: 0.01,
+      outer_diameter_m: 0.014, width_m: 0.01, dynamic_rating_C_N: 4500.0,
+      static_rating_C0_N: 5100.0, source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}

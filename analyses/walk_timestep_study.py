@@ -6,10 +6,14 @@ Runs the default walk (75 kg, 1.75 m, reference geometry, ball closures, default
 contact and support) at time steps halving from 4 ms, and picks the largest time
 step dt for which
 
-1. halving dt changes the peak hip force and the peak knee force (largest
-   in-plane magnitude over both legs and every time step) by less than 2 %, and
+1. halving dt changes no joint's peak force by 2 % or more: for every one of the
+   25 joints (both legs' pins, the shaft) its raw peak (largest in-plane
+   magnitude over every time step), the peak of its 20 ms moving mean and its
+   95th percentile (:func:`exodrake.walking.metrics.joint_peaks`), and
 2. the loop-closure gap stays within 1e-5 m throughout (the walk's check; the
    gap of SAP's ball constraints falls roughly as dt^2).
+
+The hip and knee raw peaks are kept in their own columns.
 
 The chosen dt becomes :data:`exodrake.walking.simulation.DEFAULT_TIME_STEP_S`
 (tests/walking/test_walk.py checks the two agree).  Deterministic: SAP runs are
@@ -30,10 +34,13 @@ from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, load_geometry  # 
 from exodrake.outputs import write_json  # noqa: E402
 from exodrake.stages.walk import make_config  # noqa: E402
 from exodrake.walking.config import BALL_GAP_TOLERANCE_M, WalkDiverged
+from exodrake.walking.metrics import joint_peaks
 from exodrake.walking.simulation import simulate_walk
 
 TIME_STEPS_S = (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4)
 PEAK_CHANGE_TOLERANCE = 0.02  # relative change of the peaks on halving dt [-]
+#: The figures of every joint judged on halving (exodrake.walking.metrics.joint_peaks).
+PEAK_KINDS = ("F_N", "F_20ms_mean_peak_N", "F_p95_N")
 #: The study records the gap rather than stopping on it; only a loop coming
 #: apart stops a run [m].
 STUDY_GAP_LIMIT_M = 1e-3
@@ -57,6 +64,8 @@ def run_study(steps: int) -> dict:
         rows.append({"time_step_s": dt, "diverged": None, "peak_hip_force_N": hip,
                      "peak_knee_force_N": knee, "max_loop_gap_m": float(r.loop_gap_m.max()),
                      "distance_m": float(r.frame_x_m[-1]),
+                     "joint_peaks_N": {j: {k: p[k] for k in PEAK_KINDS}
+                                       for j, p in joint_peaks(r).items()},
                      "wall_time_s": time.perf_counter() - wall0,
                      "real_time_factor": r.real_time_factor})
         print(f"dt {dt:g} s: peak hip {hip:.1f} N, knee {knee:.1f} N, gap "
@@ -71,11 +80,19 @@ def run_study(steps: int) -> dict:
             / b["peak_hip_force_N"]
         a["knee_change_on_halving"] = abs(a["peak_knee_force_N"] - b["peak_knee_force_N"]) \
             / b["peak_knee_force_N"]
-        a["peaks_converged"] = (a["hip_change_on_halving"] < PEAK_CHANGE_TOLERANCE
-                                and a["knee_change_on_halving"] < PEAK_CHANGE_TOLERANCE)
+        changes = {(j, k): abs(p[k] - b["joint_peaks_N"][j][k]) / b["joint_peaks_N"][j][k]
+                   for j, p in a["joint_peaks_N"].items() for k in PEAK_KINDS}
+        worst = max(changes, key=changes.get)
+        a["largest_change_on_halving"] = {"joint": worst[0], "figure": worst[1],
+                                          "change": changes[worst]}
+        a["peaks_converged"] = changes[worst] < PEAK_CHANGE_TOLERANCE
         a["gap_within_tolerance"] = a["max_loop_gap_m"] <= BALL_GAP_TOLERANCE_M
-        if chosen is None and a["peaks_converged"] and a["gap_within_tolerance"]:
-            chosen = a["time_step_s"]
+    # The coarsest dt from which every halving down to the finest keeps the
+    # figures and the gap (a coarse pair agreeing by chance does not count).
+    for a in reversed(rows[:-1]):
+        if not (a.get("peaks_converged") and a.get("gap_within_tolerance")):
+            break
+        chosen = a["time_step_s"]
     return {
         "description": __doc__.split("\n\n")[1].strip(),
         "case": {"patient_mass_kg": 75.0, "patient_height_m": 1.75, "steps": steps,

@@ -11,12 +11,14 @@ Where both soles are within a few millimetres of the envelope (the sole's sink
 under load is up to about 3 mm) both carry load, and the linkage has one degree
 of freedom: if the two lowest points move at different backward speeds, friction
 holds them against each other until one slides.  That fight, bounded by Coulomb
-friction, makes the walk's largest pin forces: on the reference its pin C reaches
+friction, makes the walk's largest pin forces: on v1 its pin C reaches
 2.3 kN in double support against 1.2 kN in single support; on v3, 5.7 kN against
-0.6 kN.  The landing foot's speed relative to the standing one at touch-down is
-what starts it (a 25 mm/s mismatch, braked at the friction limit, loads the
-four-bar to 4.8 kN on a v3 polished for matching speeds only where both soles
-are level).
+0.6 kN.  Matching the speeds frame fixed does not remove it by itself: a v3
+polished to a 0.9 % RMS mismatch still lands its sole sliding at 25 mm/s, braked
+at the friction limit while the other sole holds, and its four-bar carries 4.8 kN
+(slip 1.6 mm instead of 19.5 mm).  A sliding foot bounds the fight by friction, a
+stuck one by the linkage, so slip and pin load trade along a front
+(``analyses/synthesize_geometry_v7.py``).
 """
 
 from __future__ import annotations

@@ -16,9 +16,10 @@ from exodrake.model.sole_contact import SOLE_CONTACT
 GRAVITY_M_S2 = 9.81  # Drake's default gravity magnitude, along -z [m/s^2]
 
 #: The convergence study's choice (analyses/walk_timestep_study.json): the largest
-#: time step whose halving changes the peak hip and knee forces by < 2 % and whose
-#: loop gap stays within BALL_GAP_TOLERANCE_M (on v1, 0.5 ms keeps the gap but its
-#: halving moves the knee's peak by 2.2 %).
+#: time step from which every halving changes no joint's raw peak, 20 ms mean peak
+#: or 95th percentile by 2 % or more and the loop gap stays within
+#: BALL_GAP_TOLERANCE_M (on the reference, 0.5 ms keeps the gap but its halving
+#: moves left B's raw peak by 2.5 %).
 DEFAULT_TIME_STEP_S = 2.5e-4
 #: Loop-closure gap allowed throughout a run with ball constraints [m].
 BALL_GAP_TOLERANCE_M = 1e-5

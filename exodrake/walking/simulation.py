@@ -62,11 +62,12 @@ paper ("this frame is allowed to translate vertically and horizontally").
   stiffer sole.  The time step :data:`DEFAULT_TIME_STEP_S` comes from the
   convergence study ``analyses/walk_timestep_study.py`` (result in
   ``analyses/walk_timestep_study.json``, 2 steps of the reference geometry):
-  the largest step whose halving changes the peak hip and knee forces by < 2 %
-  and whose ball-constraint loop gap (about a dt^2) stays within 1e-5 m.  On the
-  v1 geometry with its fitted bearings and the in-stride start, halving 0.5 ms
-  changes the hip and knee peaks by 1.6 % and 2.2 % (gap 5.2e-6 m), halving
-  0.25 ms by 1.0 % and 1.0 % (gap 1.4e-6 m): the knee's peak, not the gap,
+  the largest step from which every halving changes no joint's raw peak, peak
+  of the 20 ms mean or 95th percentile by 2 % or more and keeps the
+  ball-constraint loop gap (about a dt^2) within 1e-5 m.  On the reference
+  geometry (v7), halving 0.5 ms moves left B's raw peak by 2.5 % (gap
+  7.1e-6 m), halving 0.25 ms no figure by more than 1.3 % (right F6's raw
+  peak; hip 0.02 %, knee 0.1 %; gap 1.8e-6 m): a pin's raw peak, not the gap,
   binds at 0.5 ms.
 
 Initial state: at t = 0 the crank is at the angle where the left foot is in the
