@@ -270,6 +270,11 @@ class WalkResult:
     #: torque on the sole about its axis there, from the port [N m].
     ankle_port_rows: dict = dataclasses.field(default_factory=dict)
     ankle_port_torque_Nm: dict = dataclasses.field(default_factory=dict)
+    #: Cumulative kinetic energy the time stepping itself dissipated, summed
+    #: over the steps (:meth:`exodrake.walking.row_kinematics.RowKinematics.step_dissipation_J`):
+    #: most of the energy budget's residual, and it falls as dt [J].
+    time_stepping_dissipation_J: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros(0))
 
     @property
     def real_time_factor(self) -> float:
@@ -333,6 +338,8 @@ class WalkRecorder:
                          for k in ("F", "area", "p_max", "centroid")}
         self.kinematics = RowKinematics(walker, ctx, self.loads_model, ne, probe)
         self._anim_t, self._anim_q = [], []
+        self._x_last = plant.GetPositionsAndVelocities(ctx)  # before the next push
+        self._dissipation = []  # every step's (RowKinematics.step_dissipation_J)
 
     def drain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The time steps taken since the last call, from Drake's per-step logs
@@ -363,6 +370,10 @@ class WalkRecorder:
         the animation."""
         t0 = time.perf_counter()
         self.loads.push(t, x, tau_c, u)
+        if t.size:
+            before = np.vstack([self._x_last[None, :], x[:-1]])
+            self._dissipation.append(self.kinematics.step_dissipation_J(before, x))
+            self._x_last = x[-1].copy()
         self._u.append(u)
         self._tau_c.append(tau_c)
         k = np.arange(self.steps + 1, self.steps + 1 + t.size)
@@ -571,6 +582,8 @@ class WalkRecorder:
             harness_force_N=walker.harness_force_N, weight_carried_N=walker.weight_carried_N,
             total_mass_kg=walker.total_mass_kg, upper_body_mass_kg=upper_body_mass_kg,
             time_step_s=self.dt, steps_taken=steps_taken, wall_time_s=wall_time_s)
+        out.time_stepping_dissipation_J = np.cumsum(
+            np.concatenate(self._dissipation) if self._dissipation else np.zeros(0))[steps]
         self._spent("assembly", t0)
         self._sole_and_ankle(out, tree, q, v, steps, recorded)
         out.recorder_wall_time_s = self.seconds

@@ -123,3 +123,14 @@ class RowKinematics:
             ke = ke + 0.5 * mass * np.sum(vel ** 2, axis=1)
             pe = pe + mass * self.g * (p0[2] + (q - self.q0) @ Jv[2])
         return ke, pe
+
+    def step_dissipation_J(self, x_before: np.ndarray, x_after: np.ndarray) -> np.ndarray:
+        """The kinetic energy each time step's update takes out of the machine
+        beyond what the forces' work accounts for [J], (n,) from the states
+        [q; v] (n, nx) before and after the steps.  A discrete step
+        M(q0) (v+ - v0) = dt tau with q+ = q0 + dt v+ gives each force the work
+        dt tau . v+, and v+ . M (v+ - v0) = dKE + 1/2 dv^T M(q0) dv: the second
+        term, the kinetic energy of dv = v+ - v0 at q0, is what implicit time
+        stepping dissipates by itself; it falls as dt for a smooth motion."""
+        q0 = x_before[:, :self.nq]
+        return self.energies_J(q0, x_after[:, self.nq:] - x_before[:, self.nq:])[0]

@@ -346,3 +346,31 @@ def test_row_kinematics_match_drakes_queries(leg):
         slip = kin.slip_speeds_m_s(kin.tree(x[None, :]), "left", p_sole[None, :])[0]
         v = probe.point_motion_W(probe.sole_motion(ctx, "left"), probe.p_BSo)[1]
         assert slip == pytest.approx(np.hypot(v[0], v[1]), rel=1e-12)
+
+
+@pytest.mark.parametrize("geometry", ("rigid", "sprung"))
+def test_step_dissipation_is_half_dv_M_dv_at_the_steps_start(leg, geometry):
+    """What a time step dissipates by itself (RowKinematics.step_dissipation_J,
+    the energy budget's residual) is 1/2 dv^T M(q0) dv with Drake's mass matrix at
+    the state before the step, to 1e-12 relative, with or without a sole body."""
+    from tests.helpers import sprung_geometry
+    from exodrake.walking.recorder import Probe
+    from exodrake.walking.row_kinematics import RowKinematics
+
+    walker, root, plant, ctx, model = _walker_at_start(
+        leg if geometry == "rigid" else sprung_geometry())
+    probe = Probe(walker)
+    ne = build_newton_euler_model(plant, walker.machine, ctx, model, probe.cuts)
+    kin = RowKinematics(walker, ctx, model, ne, probe)
+    rng = np.random.default_rng(11)
+    x_start = plant.GetPositionsAndVelocities(ctx)
+    before = x_start + rng.normal(0.0, 0.05, (3, x_start.size))
+    after = before + rng.normal(0.0, 0.05, before.shape)
+    nq = plant.num_positions()
+    dissipated = kin.step_dissipation_J(before, after)
+    for i, x in enumerate(before):
+        plant.SetPositionsAndVelocities(ctx, x)
+        dv = after[i, nq:] - x[nq:]
+        assert dissipated[i] == pytest.approx(0.5 * dv @ plant.CalcMassMatrix(ctx) @ dv,
+                                              rel=1e-12)
+    assert np.all(dissipated > 1e-6)  # [J] the check is not vacuous
