@@ -35,7 +35,7 @@ from exodrake.walking.pin_force_recorder import (ROUTE_AGREEMENT_TOLERANCE,
                                               SHAFT_TORQUE_AGREEMENT_TOLERANCE)
 from exodrake.walking.config import BALL_GAP_TOLERANCE_M
 from exodrake.walking.sole_figures import (ankle_energy_terms_J, ankle_figures,
-                                           sole_pitch_range_in_stance_deg)
+                                           sole_pitch_range_in_stance_deg, stop_work_J)
 
 if TYPE_CHECKING:
     from exodrake.results.limits import Limits
@@ -123,8 +123,12 @@ class EnergyBudget:
     change of kinetic + potential energy + residual.  Contact work (<= 0) is
     what the soles' damping and friction dissipate (minus the little elastic
     energy stored in the sole at the end); the residual is what the time
-    stepping itself dissipates or adds (implicit integration of the PD
-    drive and the loop constraints)."""
+    stepping itself dissipates or adds: the kinetic energy 1/2 dv^T M dv each
+    implicit step takes out (``WalkResult.time_stepping_dissipation_J``), less
+    the work of SAP's compliant loop constraints and the explicit gravity and
+    spring at each step's start.  Each falls as dt
+    (``analyses/energy_residual_study.py``): the residual is the time step's
+    error, not a missing term."""
 
     shaft_work_J: float
     harness_work_J: float
@@ -139,15 +143,17 @@ class EnergyBudget:
 
 def energy_budget(result: WalkResult) -> EnergyBudget:
     """The budget; a sprung ankle's springs' energy and dampers' work
-    (:func:`exodrake.walking.sole_figures.ankle_energy_terms_J`) are in it, both zero
-    on a rigid ankle."""
+    (:func:`exodrake.walking.sole_figures.ankle_energy_terms_J`) and its stops' work
+    (:func:`exodrake.walking.sole_figures.stop_work_J`) are in it, all zero on a
+    rigid ankle."""
     dke = float(result.kinetic_energy_J[-1] - result.initial_kinetic_energy_J)
     dpe = float(result.potential_energy_J[-1] - result.initial_potential_energy_J)
     w_s, w_h, w_c = (float(result.shaft_work_J[-1]), float(result.harness_work_J[-1]),
                      float(result.contact_work_J[-1]))
     d_spring, w_damper = ankle_energy_terms_J(result, result.ankle)
-    residual = w_s + w_h + w_c + w_damper - dke - dpe - d_spring
-    flowed = abs(w_s) + abs(w_h) + abs(w_c) + abs(w_damper)
+    w_stop = stop_work_J(result, result.ankle)
+    residual = w_s + w_h + w_c + w_damper + w_stop - dke - dpe - d_spring
+    flowed = abs(w_s) + abs(w_h) + abs(w_c) + abs(w_damper) + abs(w_stop)
     return EnergyBudget(w_s, w_h, w_c, dke, dpe, residual,
                         residual / flowed if flowed > 0 else math.nan)
 
@@ -180,7 +186,8 @@ def walk_summary(result: WalkResult, config: WalkConfig, fixed_step_length_m: fl
         d_spring, w_damper = ankle_energy_terms_J(result, result.ankle)
         sole["ankle"] = ankle_figures(result, result.ankle, in_contact)
         sole["ankle"].update({"spring_energy_change_J": d_spring,
-                              "damper_work_J": w_damper})
+                              "damper_work_J": w_damper,
+                              "stop_work_J": stop_work_J(result, result.ankle)})
     # Vertical impulse balance over whole revolutions after the first.
     later = np.zeros_like(result.time_s, dtype=bool)
     for w in windows[1:]:

@@ -26,9 +26,16 @@ to the largest |tau_NE|).
 
 The energy the ankle holds and dissipates
 -----------------------------------------
-The spring's energy E_s = k (q - q_n)^2 / 2 (A2) and the damper's work
-W_d = -sum c v+^2 dt over the steps (A3) belong in the work-energy budget beside
-the shaft, harness and contact work; the stops' impacts dissipate what is left.
+The spring's energy E_s = k (q - q_n)^2 / 2 (A2), the damper's work
+W_d = -sum c v+^2 dt over the steps (A3) and the stops' work
+W_stop = sum (tau_NE - tau_law) v+ dt (A4) belong in the work-energy budget beside
+the shaft, harness and contact work.  (A4) is the stops' torque by Newton-Euler of
+the sole (tau_NE less (A1)) at the step's end rate, as SAP applies its limit
+constraints' impulses; q0 of each step is the initial angle plus dt times the
+rates before it (the plant's q+ = q0 + dt v+).  SAP's stops are near-rigid: an
+impact on one stops the ankle within a step or two, so (A4) stays small and the
+impact's loss is the time stepping's
+(:meth:`exodrake.walking.row_kinematics.RowKinematics.step_dissipation_J`).
 """
 
 from __future__ import annotations
@@ -121,3 +128,22 @@ def ankle_energy_terms_J(result, ankle) -> tuple[float, float]:
     w_damper = -sum(float(np.sum(ankle.damping_Nm_s_rad * r ** 2) * result.time_step_s)
                     for r in result.ankle_step_rate_rad_s.values())
     return d_spring, w_damper
+
+
+def step_stop_torques_Nm(result, ankle) -> dict:
+    """Per leg, the stops' torque on the sole about the ankle axis in every step
+    [N m]: Newton-Euler of the sole less (A1), the step's start angle rebuilt from
+    the rates; {} on a rigid ankle."""
+    dt, out = result.time_step_s, {}
+    for leg, rate in result.ankle_step_rate_rad_s.items():
+        q_start = result.ankle_initial_angle_rad[leg] + dt * np.concatenate(
+            [[0.0], np.cumsum(rate[:-1])])
+        out[leg] = (result.joint_loads.step_ankle_torque_Nm[leg]
+                    - ankle_torque_law_Nm(ankle, q_start, rate))
+    return out
+
+
+def stop_work_J(result, ankle) -> float:
+    """(A4): the stops' work over every step, both legs [J]; 0 on a rigid ankle."""
+    return sum((float(np.sum(tau * result.ankle_step_rate_rad_s[leg]) * result.time_step_s)
+                for leg, tau in step_stop_torques_Nm(result, ankle).items()), 0.0)

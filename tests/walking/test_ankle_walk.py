@@ -66,6 +66,32 @@ def test_the_ankle_stays_inside_its_stops_and_the_sole_turns_less_than_the_shank
     assert all(math.isfinite(v) and v >= 0.0 for v in pitch.values())
 
 
+def test_the_stops_do_no_work_and_the_rebuilt_step_angles_are_the_recorded_ones(walk,
+                                                                                summary):
+    """The ankle stays well inside its stops (measured 0.09 rad from the nearest),
+    so their torque is SAP's residual (measured 3e-4 N m) and their work (A4) is
+    nothing against the energy that flowed (measured 1e-6 of it over 2 steps);
+    the step-start angles (A4) rebuilds from the rates are the recorder's at the
+    rows (1e-12 rad)."""
+    from exodrake.walking.metrics import energy_budget
+    from exodrake.walking.sole_figures import step_stop_torques_Nm
+
+    ankle = walk.ankle
+    for leg, q in walk.ankle_angle_rad.items():
+        assert q.min() - ankle.lower_stop_rad >= 0.05
+        assert ankle.upper_stop_rad - q.max() >= 0.05
+        rate = walk.ankle_step_rate_rad_s[leg]
+        q_start = walk.ankle_initial_angle_rad[leg] + walk.time_step_s * np.concatenate(
+            [[0.0], np.cumsum(rate[:-1])])
+        rows = np.rint(walk.time_s / walk.time_step_s).astype(int) - 1
+        assert np.max(np.abs(q_start[rows] - walk.ankle_angle_step_start_rad[leg])) <= 1e-12
+    assert max(float(np.max(np.abs(tau)))
+               for tau in step_stop_torques_Nm(walk, ankle).values()) <= 1e-2  # [N m]
+    budget = energy_budget(walk)
+    flowed = budget.residual_J / budget.residual_relative
+    assert abs(summary["ankle"]["stop_work_J"]) <= 1e-4 * flowed
+
+
 def test_the_animated_foot_rides_on_the_sole_body_where_the_rigid_one_is_drawn():
     """At zero ankle angle the sole body is where the rigid ankle holds the sole,
     so the patient's foot drawn on it must be in the same place in W (1e-12 m)."""
