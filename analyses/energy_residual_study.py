@@ -13,8 +13,8 @@ sprung ankle, its spring's and damper's terms and the work of its stops ((A4) of
 exodrake.walking.sole_figures: the sole's Newton-Euler torque less the
 spring-damper law, at the ankle's rate after each step) and how close the ankle
 came to them, and the share of the dissipation within the landings' windows
-(50 ms before a sole takes half the weight carried to 75 ms after).  What the residual is made of, and what the README says about it, is read from
-here.  The loop gap is recorded, not stopped on (the sprung walk at 0.5 ms passes
+(50 ms before a sole takes half the weight carried to 75 ms after).  What the
+residual is made of, and what the README says about it, is read from here.  The loop gap is recorded, not stopped on (the sprung walk at 0.5 ms passes
 1e-5 m at a landing).  Deterministic: SAP runs are bitwise repeatable.
 """
 
@@ -34,8 +34,8 @@ from exodrake.outputs import write_json  # noqa: E402
 from exodrake.stages.walk import make_config  # noqa: E402
 from exodrake.walking.metrics import energy_budget  # noqa: E402
 from exodrake.walking.simulation import simulate_walk  # noqa: E402
-from exodrake.walking.sole_figures import (ankle_energy_terms_J, step_stop_torques_Nm,  # noqa: E402
-                                           stop_work_J)
+from exodrake.walking.sole_figures import (  # noqa: E402
+    ankle_energy_terms_J, step_stop_torques_Nm, stop_work_J)
 
 TIME_STEPS_S = (5e-4, 2.5e-4, 1.25e-4)
 GEOMETRIES = {"rigid": REFERENCE_GEOMETRY_FILE,

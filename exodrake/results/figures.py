@@ -234,7 +234,7 @@ class WalkFigures:
     sole_pitch_range_in_stance_deg: dict = dataclasses.field(default_factory=dict)
     #: A sprung ankle's figures, "<leg>_<figure>" (exodrake.walking.sole_figures):
     #: angles [deg], share at a stop [-], torques [N m], the spring law's residual
-    #: [N m] and [-], the springs' energy change and dampers' work [J]; {} if rigid.
+    #: [N m] and [-], the springs' energy change, dampers' and stops' work [J]; {} if rigid.
     ankle: dict = dataclasses.field(default_factory=dict)
     frame_height_range_after_first_step_m: float | None = None  # [m]
     peak_force_over_weight_carried: dict = dataclasses.field(default_factory=dict)  # [-]
