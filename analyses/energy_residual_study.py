@@ -14,7 +14,8 @@ exodrake.walking.sole_figures: the sole's Newton-Euler torque less the
 spring-damper law, at the ankle's rate after each step) and how close the ankle
 came to them, and the share of the dissipation within the landings' windows
 (50 ms before a sole takes half the weight carried to 75 ms after).  What the
-residual is made of, and what the README says about it, is read from here.  The loop gap is recorded, not stopped on (the sprung walk at 0.5 ms passes
+residual is made of, and what the README says about it, is read from here.
+The loop gap is recorded, not stopped on (the sprung walk at 0.5 ms passes
 1e-5 m at a landing).  Deterministic: SAP runs are bitwise repeatable.
 """
 
