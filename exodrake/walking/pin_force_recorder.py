@@ -54,6 +54,9 @@ class JointLoads:
     #: (tree joints from the port, cuts by JL2), (len(port_rows), 25, 3) [N].
     port_rows: np.ndarray = None
     port_row_F_W: np.ndarray = None
+    #: (n,) the kinetic energy each step dissipated by itself [J] (the
+    #: ``step_dissipation`` of :class:`JointLoadRecorder`; empty without one).
+    step_dissipation_J: np.ndarray = None
 
 
 #: Largest difference at the rows between the Newton-Euler pin forces and Drake's
@@ -94,10 +97,14 @@ class JointLoadRecorder:
 
     def __init__(self, model: JointLoadModel, ne: NewtonEulerModel, time_step_s: float,
                  revolution_period_s: float, initial_q: np.ndarray, initial_v: np.ndarray,
-                 chunk_steps: int = CHUNK_STEPS, crank_velocity_index: int | None = None):
+                 chunk_steps: int = CHUNK_STEPS, crank_velocity_index: int | None = None,
+                 step_dissipation=None):
         """``initial_q``, ``initial_v``: the state before the first step;
         ``crank_velocity_index``: the shaft joint's index in v (its speed is kept
-        every step for the shaft power; None: not kept)."""
+        every step for the shaft power; None: not kept); ``step_dissipation``:
+        (states [q; v] before the steps, after them) -> the kinetic energy each
+        step dissipated [J], evaluated a chunk at a time (None: not kept; the
+        walk's is :meth:`exodrake.walking.row_kinematics.RowKinematics.step_dissipation_J`)."""
         self.m, self.ne = model, ne
         self.crank_v = crank_velocity_index
         self.dt, self.period = float(time_step_s), float(revolution_period_s)
@@ -129,6 +136,7 @@ class JointLoadRecorder:
         self.peak_z, self.peak_zt = np.zeros(nj), np.zeros(nj)
         self.cube, self.rot = [], []
         self._velocities = []  # every step's v, chunk by chunk (work integrals)
+        self.step_dissipation, self._dissipation = step_dissipation, []
 
     def push(self, t: np.ndarray, x: np.ndarray, tau_contact: np.ndarray,
              shaft_torque_Nm: np.ndarray) -> None:
@@ -191,6 +199,8 @@ class JointLoadRecorder:
             self.rot[r] += np.sum(dtheta[sel], axis=0)
         self._times.append(t)
         self._velocities.append(v.copy())
+        if self.step_dissipation is not None:
+            self._dissipation.append(self.step_dissipation(np.hstack([q0, v0]), self.x[:n]))
         # Kept in double precision: the figures reported from them are reproduced
         # from walk_steps.csv.gz to 1e-9.
         self._mags.append(mag)
@@ -279,4 +289,5 @@ class JointLoadRecorder:
             peak=peak, cube_rotation_sum=np.array(self.cube).reshape(-1, nj),
             rotation_sum_rad=np.array(self.rot).reshape(-1, nj),
             revolution_period_s=self.period, agreement=agreement,
-            port_rows=np.array(self._port_rows, dtype=int), port_row_F_W=port_W)
+            port_rows=np.array(self._port_rows, dtype=int), port_row_F_W=port_W,
+            step_dissipation_J=cat(self._dissipation, (0,)))

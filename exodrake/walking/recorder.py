@@ -312,9 +312,11 @@ class WalkRecorder:
         self.reaction_port = plant.get_reaction_forces_output_port()
         self.loads_model = build_joint_load_model(plant, walker.machine, ctx)
         ne = build_newton_euler_model(plant, walker.machine, ctx, self.loads_model, probe.cuts)
+        self.kinematics = RowKinematics(walker, ctx, self.loads_model, ne, probe)
         self.loads = JointLoadRecorder(self.loads_model, ne, self.dt, revolution_period_s,
                                        plant.GetPositions(ctx), plant.GetVelocities(ctx),
-                                       crank_velocity_index=probe.crank.velocity_start())
+                                       crank_velocity_index=probe.crank.velocity_start(),
+                                       step_dissipation=self.kinematics.step_dissipation_J)
         self.tree_port = list(self.loads_model.tree_port_index)
         self.ankle_port = {leg: int(walker.machine.joint(f"{leg}_{ANKLE_JOINT[0]}").index())
                            for leg in walker.machine.legs} \
@@ -336,10 +338,7 @@ class WalkRecorder:
         self._rows = {k: [] for k in ("t", "x", "gap", "obstacle")}
         self._contact = {k: {leg: [] for leg in walker.machine.legs}
                          for k in ("F", "area", "p_max", "centroid")}
-        self.kinematics = RowKinematics(walker, ctx, self.loads_model, ne, probe)
         self._anim_t, self._anim_q = [], []
-        self._x_last = plant.GetPositionsAndVelocities(ctx)  # before the next push
-        self._dissipation = []  # every step's (RowKinematics.step_dissipation_J)
 
     def drain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The time steps taken since the last call, from Drake's per-step logs
@@ -370,10 +369,6 @@ class WalkRecorder:
         the animation."""
         t0 = time.perf_counter()
         self.loads.push(t, x, tau_c, u)
-        if t.size:
-            before = np.vstack([self._x_last[None, :], x[:-1]])
-            self._dissipation.append(self.kinematics.step_dissipation_J(before, x))
-            self._x_last = x[-1].copy()
         self._u.append(u)
         self._tau_c.append(tau_c)
         k = np.arange(self.steps + 1, self.steps + 1 + t.size)
@@ -582,8 +577,7 @@ class WalkRecorder:
             harness_force_N=walker.harness_force_N, weight_carried_N=walker.weight_carried_N,
             total_mass_kg=walker.total_mass_kg, upper_body_mass_kg=upper_body_mass_kg,
             time_step_s=self.dt, steps_taken=steps_taken, wall_time_s=wall_time_s)
-        out.time_stepping_dissipation_J = np.cumsum(
-            np.concatenate(self._dissipation) if self._dissipation else np.zeros(0))[steps]
+        out.time_stepping_dissipation_J = np.cumsum(recorded.step_dissipation_J)[steps]
         self._spent("assembly", t0)
         self._sole_and_ankle(out, tree, q, v, steps, recorded)
         out.recorder_wall_time_s = self.seconds
