@@ -6,9 +6,11 @@ shank and on a sprung ankle.
 Walks 75 kg, 1.75 m, the reference geometry (``analyses/reference_geometry.yaml``)
 and the same with a sprung ankle (``tests/fixtures/v1_sprung.yaml``) at 0.5, 0.25
 and 0.125 ms, and records for each the budget (exodrake.walking.metrics.energy_budget:
-its residual, relative to the energy that flowed) beside the kinetic energy the
-time stepping dissipated by itself (the sum over the steps of 1/2 dv^T M(q0) dv,
-exodrake.walking.row_kinematics.RowKinematics.step_dissipation_J), and, for the
+its residual, relative to the energy that flowed) beside the residual's causes
+measured apart (exodrake.walking.metrics.energy_residual_terms_J: the kinetic
+energy the implicit steps dissipate by themselves, 1/2 dv^T M(q0) dv summed over
+the steps; the loop closures' work; gravity and the spring at each step's start)
+and what is left of the residual after them, and, for the
 sprung ankle, its spring's and damper's terms and the work of its stops ((A4) of
 exodrake.walking.sole_figures: the sole's Newton-Euler torque less the
 spring-damper law, at the ankle's rate after each step) and how close the ankle
@@ -33,7 +35,7 @@ from exodrake.machine.anthropometry import PatientConfig  # noqa: E402
 from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, load_geometry  # noqa: E402
 from exodrake.outputs import write_json  # noqa: E402
 from exodrake.stages.walk import make_config  # noqa: E402
-from exodrake.walking.metrics import energy_budget  # noqa: E402
+from exodrake.walking.metrics import energy_budget, energy_residual_terms_J  # noqa: E402
 from exodrake.walking.simulation import simulate_walk  # noqa: E402
 from exodrake.walking.sole_figures import (  # noqa: E402
     ankle_energy_terms_J, step_stop_torques_Nm, stop_work_J)
@@ -70,7 +72,7 @@ def dissipation_at_landings(result) -> tuple[int, float, float]:
         for start in starts:
             landings += 1
             near |= (t > t[start] - LANDING_BEFORE_S) & (t <= t[start] + LANDING_AFTER_S)
-    per_row = np.diff(np.concatenate([[0.0], result.time_stepping_dissipation_J]))
+    per_row = np.diff(np.concatenate([[0.0], result.step_energy_terms_J["dissipation"]]))
     return landings, float(per_row[near].sum() / per_row.sum()), float(near.mean())
 
 
@@ -80,11 +82,12 @@ def one_walk(geometry_file: Path, dt: float, steps: int) -> dict:
                            gap_limit_m=STUDY_GAP_LIMIT_M)
     budget = energy_budget(result)
     flowed = budget.residual_J / budget.residual_relative
-    dissipated = float(result.time_stepping_dissipation_J[-1])
+    causes = energy_residual_terms_J(result)
     row = {"time_step_s": dt, **vars(budget), "energy_flowed_J": flowed,
-           "time_stepping_dissipation_J": dissipated,
-           "time_stepping_dissipation_relative": dissipated / flowed,
-           "residual_less_dissipation_relative": (budget.residual_J - dissipated) / flowed,
+           "residual_causes_J": causes,
+           "residual_causes_relative": {k: v / flowed for k, v in causes.items()},
+           "residual_less_its_causes_relative":
+               (budget.residual_J - sum(causes.values())) / flowed,
            "max_loop_gap_m": float(result.loop_gap_m.max())}
     (row["landings"], row["time_stepping_dissipation_share_at_landings"],
      row["time_share_at_landings"]) = dissipation_at_landings(result)
@@ -112,8 +115,9 @@ def run_study(steps: int) -> dict:
                 2 * fine["residual_relative"] - coarse["residual_relative"])
         for row in rows:
             print(f"{name} dt {row['time_step_s']:g} s: residual "
-                  f"{row['residual_relative']:.4f}, time stepping's dissipation "
-                  f"{row['time_stepping_dissipation_relative']:.4f}", file=sys.stderr)
+                  f"{row['residual_relative']:.4f}, its causes "
+                  f"{row['residual_causes_relative']}, left "
+                  f"{row['residual_less_its_causes_relative']:.1e}", file=sys.stderr)
         out[name] = rows
     return {"patient_mass_kg": 75.0, "patient_height_m": 1.75, "steps": steps,
             "geometries": {k: str(v.relative_to(ROOT)) for k, v in GEOMETRIES.items()},

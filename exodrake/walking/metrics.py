@@ -35,7 +35,8 @@ from exodrake.walking.pin_force_recorder import (ROUTE_AGREEMENT_TOLERANCE,
                                               SHAFT_TORQUE_AGREEMENT_TOLERANCE)
 from exodrake.walking.config import BALL_GAP_TOLERANCE_M
 from exodrake.walking.sole_figures import (ankle_energy_terms_J, ankle_figures,
-                                           sole_pitch_range_in_stance_deg, stop_work_J)
+                                           sole_pitch_range_in_stance_deg,
+                                           spring_step_share_J, stop_work_J)
 
 if TYPE_CHECKING:
     from exodrake.results.limits import Limits
@@ -123,10 +124,10 @@ class EnergyBudget:
     change of kinetic + potential energy + residual.  Contact work (<= 0) is
     what the soles' damping and friction dissipate (minus the little elastic
     energy stored in the sole at the end); the residual is what the time
-    stepping itself dissipates or adds: the kinetic energy 1/2 dv^T M dv each
-    implicit step takes out (``WalkResult.time_stepping_dissipation_J``), less
-    the work of SAP's compliant loop constraints and the explicit gravity and
-    spring at each step's start.  Each falls as dt
+    stepping itself dissipates or adds (:func:`energy_residual_terms_J`): the
+    kinetic energy 1/2 dv^T M dv each implicit step takes out, less the work of
+    SAP's compliant loop closures, and gravity and a sprung ankle's spring
+    acting at each step's start.  Each falls as dt
     (``analyses/energy_residual_study.py``): the residual is the time step's
     error, not a missing term."""
 
@@ -156,6 +157,18 @@ def energy_budget(result: WalkResult) -> EnergyBudget:
     flowed = abs(w_s) + abs(w_h) + abs(w_c) + abs(w_damper) + abs(w_stop)
     return EnergyBudget(w_s, w_h, w_c, dke, dpe, residual,
                         residual / flowed if flowed > 0 else math.nan)
+
+
+def energy_residual_terms_J(result: WalkResult) -> dict:
+    """The budget's residual by cause, over the run [J]: the time stepping's
+    shares (``WalkResult.step_energy_terms_J``: "dissipation", "gravity",
+    "loop_constraints") and a sprung ankle's spring's ("spring",
+    :func:`exodrake.walking.sole_figures.spring_step_share_J`).  Each is measured
+    apart from the budget's terms; their sum leaves of the residual only M(q)
+    changing within the steps (measured 1e-4 of the energy that flowed)."""
+    terms = {name: float(values[-1]) for name, values in result.step_energy_terms_J.items()}
+    terms["spring"] = spring_step_share_J(result, result.ankle)
+    return terms
 
 
 def _revolution_windows(result: WalkResult, crank_speed_rad_s: float):

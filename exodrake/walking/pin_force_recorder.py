@@ -54,9 +54,10 @@ class JointLoads:
     #: (tree joints from the port, cuts by JL2), (len(port_rows), 25, 3) [N].
     port_rows: np.ndarray = None
     port_row_F_W: np.ndarray = None
-    #: (n,) the kinetic energy each step dissipated by itself [J] (the
-    #: ``step_dissipation`` of :class:`JointLoadRecorder`; empty without one).
-    step_dissipation_J: np.ndarray = None
+    #: Per term, (n,) what each step's update did to the energy balance besides
+    #: the forces' work [J] (the ``step_energy_terms`` of
+    #: :class:`JointLoadRecorder`; {} without them).
+    step_energy_terms_J: dict = None
 
 
 #: Largest difference at the rows between the Newton-Euler pin forces and Drake's
@@ -98,13 +99,14 @@ class JointLoadRecorder:
     def __init__(self, model: JointLoadModel, ne: NewtonEulerModel, time_step_s: float,
                  revolution_period_s: float, initial_q: np.ndarray, initial_v: np.ndarray,
                  chunk_steps: int = CHUNK_STEPS, crank_velocity_index: int | None = None,
-                 step_dissipation=None):
+                 step_energy_terms=None):
         """``initial_q``, ``initial_v``: the state before the first step;
         ``crank_velocity_index``: the shaft joint's index in v (its speed is kept
-        every step for the shaft power; None: not kept); ``step_dissipation``:
-        (states [q; v] before the steps, after them) -> the kinetic energy each
-        step dissipated [J], evaluated a chunk at a time (None: not kept; the
-        walk's is :meth:`exodrake.walking.row_kinematics.RowKinematics.step_dissipation_J`)."""
+        every step for the shaft power; None: not kept); ``step_energy_terms``:
+        (states [q; v] before the steps, after them, the closures' forces
+        (n, n_cut, 3) [N], dt [s]) -> {term: (n,) [J]}, evaluated a chunk at a
+        time (None: not kept; the walk's is
+        :meth:`exodrake.walking.row_kinematics.RowKinematics.step_energy_terms_J`)."""
         self.m, self.ne = model, ne
         self.crank_v = crank_velocity_index
         self.dt, self.period = float(time_step_s), float(revolution_period_s)
@@ -136,7 +138,7 @@ class JointLoadRecorder:
         self.peak_z, self.peak_zt = np.zeros(nj), np.zeros(nj)
         self.cube, self.rot = [], []
         self._velocities = []  # every step's v, chunk by chunk (work integrals)
-        self.step_dissipation, self._dissipation = step_dissipation, []
+        self.step_energy_terms, self._energy_terms = step_energy_terms, {}
 
     def push(self, t: np.ndarray, x: np.ndarray, tau_contact: np.ndarray,
              shaft_torque_Nm: np.ndarray) -> None:
@@ -199,8 +201,11 @@ class JointLoadRecorder:
             self.rot[r] += np.sum(dtheta[sel], axis=0)
         self._times.append(t)
         self._velocities.append(v.copy())
-        if self.step_dissipation is not None:
-            self._dissipation.append(self.step_dissipation(np.hstack([q0, v0]), self.x[:n]))
+        if self.step_energy_terms is not None:
+            terms = self.step_energy_terms(np.hstack([q0, v0]), self.x[:n],
+                                           F_W[:, self.ne.cut_joints], self.dt)
+            for name, values in terms.items():
+                self._energy_terms.setdefault(name, []).append(values)
         # Kept in double precision: the figures reported from them are reproduced
         # from walk_steps.csv.gz to 1e-9.
         self._mags.append(mag)
@@ -290,4 +295,5 @@ class JointLoadRecorder:
             rotation_sum_rad=np.array(self.rot).reshape(-1, nj),
             revolution_period_s=self.period, agreement=agreement,
             port_rows=np.array(self._port_rows, dtype=int), port_row_F_W=port_W,
-            step_dissipation_J=cat(self._dissipation, (0,)))
+            step_energy_terms_J={name: cat(parts, (0,))
+                                 for name, parts in self._energy_terms.items()})

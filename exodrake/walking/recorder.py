@@ -270,11 +270,11 @@ class WalkResult:
     #: torque on the sole about its axis there, from the port [N m].
     ankle_port_rows: dict = dataclasses.field(default_factory=dict)
     ankle_port_torque_Nm: dict = dataclasses.field(default_factory=dict)
-    #: Cumulative kinetic energy the time stepping itself dissipated, summed
-    #: over the steps (:meth:`exodrake.walking.row_kinematics.RowKinematics.step_dissipation_J`):
-    #: most of the energy budget's residual, and it falls as dt [J].
-    time_stepping_dissipation_J: np.ndarray = dataclasses.field(
-        default_factory=lambda: np.zeros(0))
+    #: The time stepping's shares of the energy budget's residual, cumulative
+    #: over the steps, at the rows [J]: "dissipation" (1/2 dv^T M dv), "gravity",
+    #: "loop_constraints"
+    #: (:meth:`exodrake.walking.row_kinematics.RowKinematics.step_energy_terms_J`).
+    step_energy_terms_J: dict = dataclasses.field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
@@ -316,7 +316,7 @@ class WalkRecorder:
         self.loads = JointLoadRecorder(self.loads_model, ne, self.dt, revolution_period_s,
                                        plant.GetPositions(ctx), plant.GetVelocities(ctx),
                                        crank_velocity_index=probe.crank.velocity_start(),
-                                       step_dissipation=self.kinematics.step_dissipation_J)
+                                       step_energy_terms=self.kinematics.step_energy_terms_J)
         self.tree_port = list(self.loads_model.tree_port_index)
         self.ankle_port = {leg: int(walker.machine.joint(f"{leg}_{ANKLE_JOINT[0]}").index())
                            for leg in walker.machine.legs} \
@@ -577,7 +577,8 @@ class WalkRecorder:
             harness_force_N=walker.harness_force_N, weight_carried_N=walker.weight_carried_N,
             total_mass_kg=walker.total_mass_kg, upper_body_mass_kg=upper_body_mass_kg,
             time_step_s=self.dt, steps_taken=steps_taken, wall_time_s=wall_time_s)
-        out.time_stepping_dissipation_J = np.cumsum(recorded.step_dissipation_J)[steps]
+        out.step_energy_terms_J = {name: np.cumsum(values)[steps]
+                                   for name, values in recorded.step_energy_terms_J.items()}
         self._spent("assembly", t0)
         self._sole_and_ankle(out, tree, q, v, steps, recorded)
         out.recorder_wall_time_s = self.seconds

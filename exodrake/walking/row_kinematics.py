@@ -124,13 +124,51 @@ class RowKinematics:
             pe = pe + mass * self.g * (p0[2] + (q - self.q0) @ Jv[2])
         return ke, pe
 
-    def step_dissipation_J(self, x_before: np.ndarray, x_after: np.ndarray) -> np.ndarray:
-        """The kinetic energy each time step's update takes out of the machine
-        beyond what the forces' work accounts for [J], (n,) from the states
-        [q; v] (n, nx) before and after the steps.  A discrete step
-        M(q0) (v+ - v0) = dt tau with q+ = q0 + dt v+ gives each force the work
-        dt tau . v+, and v+ . M (v+ - v0) = dKE + 1/2 dv^T M(q0) dv: the second
-        term, the kinetic energy of dv = v+ - v0 at q0, is what implicit time
-        stepping dissipates by itself; it falls as dt for a smooth motion."""
-        q0 = x_before[:, :self.nq]
-        return self.energies_J(q0, x_after[:, self.nq:] - x_before[:, self.nq:])[0]
+    def step_energy_terms_J(self, x_before: np.ndarray, x_after: np.ndarray,
+                            F_cut_W: np.ndarray, dt: float) -> dict:
+        """Each time step's share, by cause, of the work-energy budget's residual
+        (:func:`exodrake.walking.metrics.energy_budget`: the forces' work dt
+        tau . v+ against the change of energy) [J], (n,) each, from the states
+        [q; v] (n, nx) before and after the steps and the loop closures' forces
+        F_cut_W (n, n_cut, 3) on their distal bodies in W (Newton-Euler) [N].
+        The plant steps M(q0) (v+ - v0) = dt tau, q+ = q0 + dt v+, gravity at q0:
+
+        * ``"dissipation"``: 1/2 dv^T M(q0) dv, dv = v+ - v0 (v+ . M dv = dKE +
+          this): the kinetic energy implicit time stepping takes out by itself;
+        * ``"gravity"``: dt dPE/dt(q0, v+) - (PE(q+) - PE(q0)), gravity at the
+          step's start against the potential energy it changes;
+        * ``"loop_constraints"``: -dt F . (v_Q - v_P) at (q0, v+), P on the
+          closure's proximal body and Q on its distal one: less the work of SAP's
+          compliant loop closures (exact closures would do none).
+
+        Each falls as dt for a smooth motion.  The rest of the residual is a
+        sprung ankle's spring at the step's start
+        (:func:`exodrake.walking.sole_figures.spring_step_share_J`) and M(q)
+        changing within the step."""
+        nq, model, ne = self.nq, self.model, self.ne
+        q0, v0, q1, v1 = (x_before[:, :nq], x_before[:, nq:], x_after[:, :nq],
+                          x_after[:, nq:])
+        k = self._tree(q0, v1)
+        com = model.p_BoBcm_B_m
+        rcx = k["cos"] * com[:, 0:1] + k["sin"] * com[:, 2:3]
+        pe_rate = np.sum(model.mass_kg[:, None] * self.g * (k["vz"] - k["w"] * rcx), axis=0)
+        for mass, Jv, _ in self.others:
+            pe_rate = pe_rate + mass * self.g * (v1 @ Jv[2])
+        work = np.zeros(q0.shape[0])
+        for c, (j, p_AP, p_BQ) in enumerate(zip(ne.cut_joints, ne.p_AP_A_m, ne.p_BQ_B_m)):
+            (vPx, vPz), (vQx, vQz) = (self._point_velocity(k, int(body), p) for body, p in
+                                      ((model.proximal[j], p_AP), (model.distal[j], p_BQ)))
+            work += dt * (F_cut_W[:, c, 0] * (vQx - vPx) + F_cut_W[:, c, 2] * (vQz - vPz))
+        # PE at each step's end is the next step's start's (one more at the last).
+        pe0 = self.energies_J(q0, v1, k)[1]
+        pe1 = np.concatenate([pe0[1:], self.energies_J(q1[-1:], v1[-1:])[1]])
+        return {"dissipation": self.energies_J(q0, v1 - v0)[0],
+                "gravity": dt * pe_rate - (pe1 - pe0), "loop_constraints": -work}
+
+    @staticmethod
+    def _point_velocity(k: dict, b: int, p_B: np.ndarray) -> tuple:
+        """(x, z) velocity in W of the point at p_B (in body b's frame) of the
+        tree kinematics ``k``: v_WBo + w x r, (w x r) = (w r_z, -w r_x)."""
+        c, s_ = k["cos"][b], k["sin"][b]
+        r_x, r_z = c * p_B[0] + s_ * p_B[2], -s_ * p_B[0] + c * p_B[2]
+        return k["vx"][b] + k["w"][b] * r_z, k["vz"][b] - k["w"][b] * r_x

@@ -35,7 +35,7 @@ constraints' impulses; q0 of each step is the initial angle plus dt times the
 rates before it (the plant's q+ = q0 + dt v+).  SAP's stops are near-rigid: an
 impact on one stops the ankle within a step or two, so (A4) stays small and the
 impact's loss is the time stepping's
-(:meth:`exodrake.walking.row_kinematics.RowKinematics.step_dissipation_J`).
+(:meth:`exodrake.walking.row_kinematics.RowKinematics.step_energy_terms_J`).
 """
 
 from __future__ import annotations
@@ -128,6 +128,16 @@ def ankle_energy_terms_J(result, ankle) -> tuple[float, float]:
     w_damper = -sum(float(np.sum(ankle.damping_Nm_s_rad * r ** 2) * result.time_step_s)
                     for r in result.ankle_step_rate_rad_s.values())
     return d_spring, w_damper
+
+
+def spring_step_share_J(result, ankle) -> float:
+    """The springs' share of the energy budget's residual [J], both legs: (A1)'s
+    spring acts at each step's start angle q0 while the angle moves by dt v+, so
+    its work falls short of the change of (A2) by k (dt v+)^2 / 2 a step; 0 on a
+    rigid ankle."""
+    dt = result.time_step_s
+    return sum((-0.5 * ankle.stiffness_Nm_rad * dt ** 2 * float(np.sum(rate ** 2))
+                for rate in result.ankle_step_rate_rad_s.values()), 0.0)
 
 
 def step_stop_torques_Nm(result, ankle) -> dict:

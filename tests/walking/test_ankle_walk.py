@@ -92,6 +92,21 @@ def test_the_stops_do_no_work_and_the_rebuilt_step_angles_are_the_recorded_ones(
     assert abs(summary["ankle"]["stop_work_J"]) <= 1e-4 * flowed
 
 
+def test_the_energy_residual_is_the_time_stepping_s_by_cause(walk):
+    """On a sprung ankle too the residual is the implicit steps' own dissipation
+    (the sole's landing slap), less the loop closures' work, gravity and the
+    spring at each step's start, each measured apart: no missing term (the
+    stops' work is in the budget)."""
+    from exodrake.walking.metrics import energy_budget, energy_residual_terms_J
+    from tests.walking.test_walk import RESIDUAL_CAUSES_TOLERANCE
+
+    budget = energy_budget(walk)
+    flowed = budget.residual_J / budget.residual_relative
+    terms = energy_residual_terms_J(walk)
+    assert terms["spring"] < 0.0 and terms["dissipation"] > 0.005 * flowed
+    assert abs(budget.residual_J - sum(terms.values())) <= RESIDUAL_CAUSES_TOLERANCE * flowed
+
+
 def test_the_animated_foot_rides_on_the_sole_body_where_the_rigid_one_is_drawn():
     """At zero ankle angle the sole body is where the rigid ankle holds the sole,
     so the patient's foot drawn on it must be in the same place in W (1e-12 m)."""

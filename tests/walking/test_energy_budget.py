@@ -36,11 +36,11 @@ def test_the_sprung_residual_is_the_time_steps_error(walks):
     assert b_coarse.residual_relative > 0.03  # the check is not vacuous: 4.5 % measured
     ratio = b_fine.residual_J / b_coarse.residual_J
     assert FIRST_ORDER_RATIO[0] <= ratio <= FIRST_ORDER_RATIO[1]
-    dissipated = (fine.time_stepping_dissipation_J[-1]
-                  / coarse.time_stepping_dissipation_J[-1])
+    dissipated = (fine.step_energy_terms_J["dissipation"][-1]
+                  / coarse.step_energy_terms_J["dissipation"][-1])
     assert FIRST_ORDER_RATIO[0] <= dissipated <= FIRST_ORDER_RATIO[1]
     extrapolated = 2 * b_fine.residual_relative - b_coarse.residual_relative
     assert abs(extrapolated) <= EXTRAPOLATED_RESIDUAL_TOLERANCE
     # The implicit steps' own dissipation is most of it (measured 1.24 x the
     # residual at 0.25 ms; the loop constraints' work gives some back).
-    assert 1.0 <= coarse.time_stepping_dissipation_J[-1] / b_coarse.residual_J <= 1.5
+    assert 1.0 <= coarse.step_energy_terms_J["dissipation"][-1] / b_coarse.residual_J <= 1.5

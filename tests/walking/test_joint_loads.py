@@ -349,12 +349,17 @@ def test_row_kinematics_match_drakes_queries(leg):
 
 
 @pytest.mark.parametrize("geometry", ("rigid", "sprung"))
-def test_step_dissipation_is_half_dv_M_dv_at_the_steps_start(leg, geometry):
-    """What a time step dissipates by itself (RowKinematics.step_dissipation_J,
-    the energy budget's residual) is 1/2 dv^T M(q0) dv with Drake's mass matrix at
-    the state before the step, to 1e-12 relative, with or without a sole body."""
+def test_step_energy_terms_are_drakes(leg, geometry):
+    """The time stepping's shares of the energy budget's residual
+    (RowKinematics.step_energy_terms_J) by Drake's queries at three consecutive
+    random states, to 1e-12 relative: 1/2 dv^T M(q0) dv with Drake's mass
+    matrix; dt tau_g(q0) . v+ against Drake's gravitational energy; the closures'
+    forces times the relative velocity of their points, from Drake's body
+    velocities.  With and without a sole body."""
+    from pydrake.multibody.tree import BodyIndex
+
     from tests.helpers import sprung_geometry
-    from exodrake.walking.recorder import Probe
+    from exodrake.walking.recorder import Probe, gravity_potential_energy_J
     from exodrake.walking.row_kinematics import RowKinematics
 
     walker, root, plant, ctx, model = _walker_at_start(
@@ -364,13 +369,31 @@ def test_step_dissipation_is_half_dv_M_dv_at_the_steps_start(leg, geometry):
     kin = RowKinematics(walker, ctx, model, ne, probe)
     rng = np.random.default_rng(11)
     x_start = plant.GetPositionsAndVelocities(ctx)
-    before = x_start + rng.normal(0.0, 0.05, (3, x_start.size))
-    after = before + rng.normal(0.0, 0.05, before.shape)
-    nq = plant.num_positions()
-    dissipated = kin.step_dissipation_J(before, after)
-    for i, x in enumerate(before):
-        plant.SetPositionsAndVelocities(ctx, x)
-        dv = after[i, nq:] - x[nq:]
-        assert dissipated[i] == pytest.approx(0.5 * dv @ plant.CalcMassMatrix(ctx) @ dv,
-                                              rel=1e-12)
-    assert np.all(dissipated > 1e-6)  # [J] the check is not vacuous
+    X = x_start + rng.normal(0.0, 0.05, (4, x_start.size))  # consecutive states
+    F_cut = rng.normal(0.0, 100.0, (3, len(ne.cut_joints), 3))  # [N]
+    dt, nq = 2.5e-4, plant.num_positions()
+    terms = kin.step_energy_terms_J(X[:-1], X[1:], F_cut, dt)
+
+    def point_velocity(col, p_B):
+        body = plant.get_body(BodyIndex(model.body_port_index[col]))
+        R = body.EvalPoseInWorld(ctx).rotation().matrix()
+        return body.EvalSpatialVelocityInWorld(ctx).Shift(R @ p_B).translational()
+
+    for i in range(3):
+        v1 = X[i + 1, nq:]
+        plant.SetPositionsAndVelocities(ctx, X[i + 1])
+        pe1 = gravity_potential_energy_J(plant, ctx)
+        plant.SetPositionsAndVelocities(ctx, np.concatenate([X[i, :nq], v1]))
+        dv = v1 - X[i, nq:]
+        assert terms["dissipation"][i] == pytest.approx(
+            0.5 * dv @ plant.CalcMassMatrix(ctx) @ dv, rel=1e-12)
+        gravity = (-dt * plant.CalcGravityGeneralizedForces(ctx) @ v1
+                   - (pe1 - gravity_potential_energy_J(plant, ctx)))
+        assert terms["gravity"][i] == pytest.approx(gravity, rel=1e-9, abs=1e-15)
+        work = sum(dt * F_cut[i, c] @ (point_velocity(model.distal[j], p_BQ)
+                                       - point_velocity(model.proximal[j], p_AP))
+                   for c, (j, p_AP, p_BQ) in enumerate(zip(ne.cut_joints, ne.p_AP_A_m,
+                                                            ne.p_BQ_B_m)))
+        assert terms["loop_constraints"][i] == pytest.approx(-work, rel=1e-9)
+    for values in terms.values():  # the checks are not vacuous
+        assert np.all(np.abs(values) > 1e-9)

@@ -25,7 +25,8 @@ from exodrake.cli import main
 from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, load_geometry
 from exodrake.stages.walk import make_config
 from exodrake.walking.config import BALL_GAP_TOLERANCE_M, DEFAULT_TIME_STEP_S, WalkDiverged
-from exodrake.walking.metrics import ENERGY_RESIDUAL_TOLERANCE, energy_budget
+from exodrake.walking.metrics import (ENERGY_RESIDUAL_TOLERANCE, energy_budget,
+                                      energy_residual_terms_J)
 from exodrake.walking.simulation import simulate_walk, stand_weight_balance
 
 SHORT_WALK_S = 0.6  # simulated time of the physics tests [s]
@@ -101,6 +102,25 @@ def test_work_energy_budget_closes(walk):
     budget = energy_budget(walk)
     assert budget.contact_work_J <= 0.0  # the soles dissipate
     assert abs(budget.residual_relative) < ENERGY_RESIDUAL_TOLERANCE
+
+
+#: The budget's residual less its causes measured apart
+#: (metrics.energy_residual_terms_J), relative to the energy that flowed: M(q)
+#: changing within the steps.  Measured 1.3e-5 (this walk) and 1.1e-5 (the
+#: sprung ankle's 0.5 s), 1.2e-4 and 6e-5 over 2 steps.
+RESIDUAL_CAUSES_TOLERANCE = 5e-4
+
+
+def test_the_energy_residual_is_the_time_stepping_s_by_cause(walk):
+    """The residual is the implicit steps' own dissipation, less the loop
+    closures' work, and gravity at each step's start, each measured apart
+    (RowKinematics.step_energy_terms_J): no missing term."""
+    budget = energy_budget(walk)
+    flowed = budget.residual_J / budget.residual_relative
+    terms = energy_residual_terms_J(walk)
+    assert terms["spring"] == 0.0  # a rigid ankle
+    assert terms["dissipation"] > 0.003 * flowed  # the check is not vacuous
+    assert abs(budget.residual_J - sum(terms.values())) <= RESIDUAL_CAUSES_TOLERANCE * flowed
 
 
 def test_reaction_forces_are_on_the_distal_link_and_balance_the_frame(leg, config):
