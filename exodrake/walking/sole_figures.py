@@ -32,10 +32,11 @@ W_stop = sum (tau_NE - tau_law) v+ dt (A4) belong in the work-energy budget besi
 the shaft, harness and contact work.  (A4) is the stops' torque by Newton-Euler of
 the sole (tau_NE less (A1)) at the step's end rate, as SAP applies its limit
 constraints' impulses; q0 of each step is the initial angle plus dt times the
-rates before it (the plant's q+ = q0 + dt v+).  SAP's stops are near-rigid: an
-impact on one stops the ankle within a step or two, so (A4) stays small and the
-impact's loss is the time stepping's
-(:meth:`exodrake.walking.row_kinematics.RowKinematics.step_energy_terms_J`).
+rates before it (the plant's q+ = q0 + dt v+).  Drake's SAP makes its limit
+constraints near-rigid (stiffness 1e12, dissipation time scale dt), so an
+impact on a stop would lose its energy mostly to the time stepping
+(:meth:`exodrake.walking.row_kinematics.RowKinematics.step_energy_terms_J`), not
+through (A4).
 """
 
 from __future__ import annotations
