@@ -270,6 +270,11 @@ class WalkResult:
     #: torque on the sole about its axis there, from the port [N m].
     ankle_port_rows: dict = dataclasses.field(default_factory=dict)
     ankle_port_torque_Nm: dict = dataclasses.field(default_factory=dict)
+    #: The time stepping's shares of the energy budget's residual, cumulative
+    #: over the steps, at the rows [J]: "dissipation" (1/2 dv^T M dv), "gravity",
+    #: "loop_constraints"
+    #: (:meth:`exodrake.walking.row_kinematics.RowKinematics.step_energy_terms_J`).
+    step_energy_terms_J: dict = dataclasses.field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
@@ -307,9 +312,11 @@ class WalkRecorder:
         self.reaction_port = plant.get_reaction_forces_output_port()
         self.loads_model = build_joint_load_model(plant, walker.machine, ctx)
         ne = build_newton_euler_model(plant, walker.machine, ctx, self.loads_model, probe.cuts)
+        self.kinematics = RowKinematics(walker, ctx, self.loads_model, ne, probe)
         self.loads = JointLoadRecorder(self.loads_model, ne, self.dt, revolution_period_s,
                                        plant.GetPositions(ctx), plant.GetVelocities(ctx),
-                                       crank_velocity_index=probe.crank.velocity_start())
+                                       crank_velocity_index=probe.crank.velocity_start(),
+                                       step_energy_terms=self.kinematics.step_energy_terms_J)
         self.tree_port = list(self.loads_model.tree_port_index)
         self.ankle_port = {leg: int(walker.machine.joint(f"{leg}_{ANKLE_JOINT[0]}").index())
                            for leg in walker.machine.legs} \
@@ -331,7 +338,6 @@ class WalkRecorder:
         self._rows = {k: [] for k in ("t", "x", "gap", "obstacle")}
         self._contact = {k: {leg: [] for leg in walker.machine.legs}
                          for k in ("F", "area", "p_max", "centroid")}
-        self.kinematics = RowKinematics(walker, ctx, self.loads_model, ne, probe)
         self._anim_t, self._anim_q = [], []
 
     def drain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -571,6 +577,8 @@ class WalkRecorder:
             harness_force_N=walker.harness_force_N, weight_carried_N=walker.weight_carried_N,
             total_mass_kg=walker.total_mass_kg, upper_body_mass_kg=upper_body_mass_kg,
             time_step_s=self.dt, steps_taken=steps_taken, wall_time_s=wall_time_s)
+        out.step_energy_terms_J = {name: np.cumsum(values)[steps]
+                                   for name, values in recorded.step_energy_terms_J.items()}
         self._spent("assembly", t0)
         self._sole_and_ankle(out, tree, q, v, steps, recorded)
         out.recorder_wall_time_s = self.seconds

@@ -26,9 +26,17 @@ to the largest |tau_NE|).
 
 The energy the ankle holds and dissipates
 -----------------------------------------
-The spring's energy E_s = k (q - q_n)^2 / 2 (A2) and the damper's work
-W_d = -sum c v+^2 dt over the steps (A3) belong in the work-energy budget beside
-the shaft, harness and contact work; the stops' impacts dissipate what is left.
+The spring's energy E_s = k (q - q_n)^2 / 2 (A2), the damper's work
+W_d = -sum c v+^2 dt over the steps (A3) and the stops' work
+W_stop = sum (tau_NE - tau_law) v+ dt (A4) belong in the work-energy budget beside
+the shaft, harness and contact work.  (A4) is the stops' torque by Newton-Euler of
+the sole (tau_NE less (A1)) at the step's end rate, as SAP applies its limit
+constraints' impulses; q0 of each step is the initial angle plus dt times the
+rates before it (the plant's q+ = q0 + dt v+).  Drake's SAP makes its limit
+constraints near-rigid (stiffness 1e12, dissipation time scale dt), so an
+impact on a stop would lose its energy mostly to the time stepping
+(:meth:`exodrake.walking.row_kinematics.RowKinematics.step_energy_terms_J`), not
+through (A4).
 """
 
 from __future__ import annotations
@@ -121,3 +129,32 @@ def ankle_energy_terms_J(result, ankle) -> tuple[float, float]:
     w_damper = -sum(float(np.sum(ankle.damping_Nm_s_rad * r ** 2) * result.time_step_s)
                     for r in result.ankle_step_rate_rad_s.values())
     return d_spring, w_damper
+
+
+def spring_step_share_J(result, ankle) -> float:
+    """The springs' share of the energy budget's residual [J], both legs: (A1)'s
+    spring acts at each step's start angle q0 while the angle moves by dt v+, so
+    its work falls short of the change of (A2) by k (dt v+)^2 / 2 a step; 0 on a
+    rigid ankle."""
+    dt = result.time_step_s
+    return sum((-0.5 * ankle.stiffness_Nm_rad * dt ** 2 * float(np.sum(rate ** 2))
+                for rate in result.ankle_step_rate_rad_s.values()), 0.0)
+
+
+def step_stop_torques_Nm(result, ankle) -> dict:
+    """Per leg, the stops' torque on the sole about the ankle axis in every step
+    [N m]: Newton-Euler of the sole less (A1), the step's start angle rebuilt from
+    the rates; {} on a rigid ankle."""
+    dt, out = result.time_step_s, {}
+    for leg, rate in result.ankle_step_rate_rad_s.items():
+        q_start = result.ankle_initial_angle_rad[leg] + dt * np.concatenate(
+            [[0.0], np.cumsum(rate[:-1])])
+        out[leg] = (result.joint_loads.step_ankle_torque_Nm[leg]
+                    - ankle_torque_law_Nm(ankle, q_start, rate))
+    return out
+
+
+def stop_work_J(result, ankle) -> float:
+    """(A4): the stops' work over every step, both legs [J]; 0 on a rigid ankle."""
+    return sum((float(np.sum(tau * result.ankle_step_rate_rad_s[leg]) * result.time_step_s)
+                for leg, tau in step_stop_torques_Nm(result, ankle).items()), 0.0)
