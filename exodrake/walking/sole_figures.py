@@ -24,6 +24,16 @@ reaction port gives the joint's torque a third way (``port_residual``: largest
 |tau_NE - tau_port| at the rows where the port was read, absolute and relative
 to the largest |tau_NE|).
 
+The ankle's pin force, two routes
+---------------------------------
+The ankle is a pin like the others (``<leg>_ankle`` in ``peak_force_N``, its
+bearing in ``bearings``): Newton-Euler of the sole gives the force on the sole
+from the shank at M every step, and Drake's reaction port of the joint gives it
+at the rows where the port was read.  ``force_port_residual``: the largest
+in-plane component of F_NE - F_port there, absolute [N] and relative to the
+ankle's peak |F| over every step [-] (the sole is a leaf body whose one other
+load is the floor's: the two agree to rounding, as the torques do).
+
 The energy the ankle holds and dissipates
 -----------------------------------------
 The spring's energy E_s = k (q - q_n)^2 / 2 (A2) and the damper's work
@@ -70,11 +80,29 @@ def spring_energy_J(ankle, q_rad: np.ndarray) -> np.ndarray:
     return 0.5 * ankle.stiffness_Nm_rad * (np.asarray(q_rad) - ankle.neutral_angle_rad) ** 2
 
 
+def ankle_force_port_residual(result, leg: str) -> tuple[float, float, int]:
+    """(largest |F_NE - F_port| in-plane component [N], that over the ankle's peak
+    |F| [-], rows compared) of the leg's ankle pin force at the rows where Drake's
+    reaction port was read (module docstring)."""
+    loads = result.joint_loads
+    name = f"{leg}_ankle"
+    j = list(loads.peak).index(name)
+    rows = np.asarray(loads.port_rows, dtype=int)
+    keep = rows < result.reaction_F_W[name].shape[0]
+    if not keep.any():
+        return math.nan, math.nan, 0
+    diff = result.reaction_F_W[name][rows[keep]] - loads.port_row_F_W[keep, j]
+    worst = float(np.max(np.abs(diff[:, [0, 2]])))
+    peak = loads.peak[name]["F_N"]
+    return worst, worst / peak if peak > 0 else math.nan, int(keep.sum())
+
+
 def ankle_figures(result, ankle, in_contact: dict) -> dict:
     """A sprung ankle's figures per leg (flat, ``<leg>_<figure>``): its angle's
     range [deg], the share of rows at a stop [-], the largest torque on the sole
     [N m] and the largest in stance, and (A1)'s residual off the stops [N m] and
-    relative [-]; {} on a rigid ankle."""
+    relative [-]; the pin force's two routes' residual [N] and relative [-]; {}
+    on a rigid ankle."""
     out = {}
     for leg, q in result.ankle_angle_rad.items():
         q0 = result.ankle_angle_step_start_rad[leg]
@@ -107,6 +135,10 @@ def ankle_figures(result, ankle, in_contact: dict) -> dict:
             port = float(np.max(np.abs(tau_ne[rows] - result.ankle_port_torque_Nm[leg])))
             out[f"{leg}_port_residual_Nm"] = port
             out[f"{leg}_port_residual_relative"] = port / peak if peak > 0 else math.nan
+        force, force_rel, compared = ankle_force_port_residual(result, leg)
+        if compared:
+            out[f"{leg}_force_port_residual_N"] = force
+            out[f"{leg}_force_port_residual_relative"] = force_rel
     return out
 
 

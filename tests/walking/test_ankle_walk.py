@@ -1,6 +1,7 @@
 """A short walk of the sprung test geometry: the ankle's torque by Newton-Euler
-against its spring-damper law, every body balanced, both pin-force routes, the
-ankle inside its stops, the sole's pitch in stance."""
+against its spring-damper law, every body balanced, both pin-force routes (the
+ankle's pin force among them), the ankle inside its stops, the sole's pitch in
+stance."""
 
 import math
 
@@ -20,6 +21,10 @@ SPRING_LAW_TOLERANCE = 1e-3
 #: the rows where the port was read, relative to the peak: measured 1.5e-14 (the
 #: sole is a leaf: both balance the same body with the same contact force).
 PORT_TOLERANCE = 1e-9
+#: The ankle's pin force by the same two routes, largest in-plane component of the
+#: difference relative to the ankle's peak |F|: measured 2.5e-14 here and 3.4e-13
+#: in the 200 kg walk the ankle's bearing is sized for.
+FORCE_PORT_TOLERANCE = 1e-9
 
 
 @pytest.fixture(scope="module")
@@ -50,6 +55,14 @@ def test_ankle_torque_by_newton_euler_is_drakes_reaction_port(walk, summary):
     for leg in ("left", "right"):
         assert walk.ankle_port_rows[leg].size >= 20
         assert summary["ankle"][f"{leg}_port_residual_relative"] <= PORT_TOLERANCE
+
+
+def test_the_ankle_pin_force_by_newton_euler_is_drakes_reaction_port(summary):
+    for leg in ("left", "right"):
+        assert summary["ankle"][f"{leg}_force_port_residual_relative"] <= FORCE_PORT_TOLERANCE
+        # Not vacuous: the ankle carries the stance, more than half the weight
+        # carried (measured 1.2 and 4.0 times it, the right leg landing).
+        assert summary["peak_force_N"][f"{leg}_ankle"] > 0.5 * summary["weight_carried_N"]
 
 
 def test_every_body_balances_and_the_routes_agree(summary):
