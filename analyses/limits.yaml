@@ -43,6 +43,13 @@
 #   hip     2 x HK1010      7.6 g  peak   2863 N (left_hip), s0  3.56 >= 3, L10h 8.52e+05 h
 #   knee    2 x HK0810C     6.4 g  peak   2191 N (right_knee), s0  3.61 >= 3, L10h 7.53e+05 h
 #   shaft_A 2 x 6005      160.0 g  peak   4227 N (shaft_A), s0  3.10 >= 2, L10h 2.22e+05 h
+# A sprung ankle's pin M: the same rule, reported, not judged (no force
+#   allowable; the model does not carry its mass: exodrake.results.limits.
+#   REPORTED_JOINT_NAMES), at
+#   the walk of a 200 kg patient (5 steps, body-weight support 40 %, `exodrake
+#   walk --patient-mass 200 --steps 5 --no-animation --geometry
+#   tests/fixtures/v1_sprung.yaml --out DIR`, geometry sha256 1a2741133f62):
+#   ankle   2 x HK1012      9.0 g  peak   3891 N (right_ankle), s0  3.73 >= 3, L10h 5.09e+06 h
 # Pin force allowables: the fitted pair's static rating over the s0 the rule
 #   requires of it, count x C0 / s0 (608 pair at s0 2: 1370 N).
 # Shaft torque: the gearhead is the weakest part of the drive.  The model assumes a
@@ -108,6 +115,8 @@ bearings:
   hip: {designation: "HK1010", kind: drawn_cup_needle, count: 2, dynamic_rating_C_N: 4500.0, static_rating_C0_N: 5100.0,
       source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
   knee: {designation: "HK0810C", kind: drawn_cup_needle, count: 2, dynamic_rating_C_N: 3850.0, static_rating_C0_N: 3950.0,
+      source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
+  ankle: {designation: "HK1012", kind: drawn_cup_needle, count: 2, dynamic_rating_C_N: 5900.0, static_rating_C0_N: 7250.0,
       source: "NTN Needle Roller Bearings CAT. NO. 2300/E, drawn cup, p. B-36"}
 required_static_safety_factor: 2.0
 required_rating_life_h: 3000.0

@@ -1,13 +1,23 @@
 """Size every pin's bearings from a walk and write what is fitted.
 
-    python analyses/size_bearings.py --walk DIR [--write]
+    python analyses/size_bearings.py --walk DIR [--ankle-walk DIR2] [--write]
 
 DIR is the output folder of the design patient's walk:
 
     exodrake walk --patient-mass 200 --steps 5 --no-animation --out DIR
 
 (200 kg is the largest patient mass exodrake accepts, exodrake.ranges; the
-walk's other settings are the defaults, body-weight support 40 %).  The rule is
+walk's other settings are the defaults, body-weight support 40 %).  DIR2, the
+same walk of the reference with a sprung ankle, gives a sprung ankle's pin M
+its duty:
+
+    exodrake walk --patient-mass 200 --steps 5 --no-animation \
+        --geometry tests/fixtures/v1_sprung.yaml --out DIR2
+
+Its pair is fitted by the same rule and named in the limits file, reported, not
+judged, and not in the fitted bearings the model carries (why:
+exodrake.results.limits.REPORTED_JOINT_NAMES).  Only its ankle pins are taken
+from DIR2: the linkage's pins are sized on the reference as it is built.  The rule is
 exodrake.walking.bearing_sizing (each pin the lightest pair of
 analyses/bearing_catalogue.yaml with s0 >= 2, and the maker's minimum, at the
 raw walking peak, and L10h >= 3000 h at its equivalent load and speed).  It
@@ -33,6 +43,7 @@ import textwrap
 from pathlib import Path
 
 from exodrake.machine.geometry import REPO_ROOT
+from exodrake.machine.topology import ANKLE_JOINT
 from exodrake.results.limits import LEG_JOINT_NAMES, MACHINE_JOINT_NAMES, load_limits
 from exodrake.walking import bearing_sizing as sizing
 
@@ -48,22 +59,34 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--walk", type=Path, help="output folder of exodrake walk "
                         "(default: the duties committed in analyses/bearing_duties.json)")
+    parser.add_argument("--ankle-walk", type=Path, help="output folder of the same walk "
+                        "of the sprung reference, for the ankle pin (default: the ankle "
+                        "duties committed in analyses/bearing_duties.json)")
     parser.add_argument("--write", action="store_true",
                         help="rewrite the duties, the fitted bearings and the limits file")
     args = parser.parse_args(argv)
 
     limits = load_limits(LIMITS)
     catalogue = sizing.load_catalogue(CATALOGUE)
-    record = duties_record(args.walk) if args.walk else json.loads(DUTIES.read_text())
+    committed = json.loads(DUTIES.read_text())
+    record = duties_record(args.walk) if args.walk else committed
+    ankle = ankle_record(args.ankle_walk, record) if args.ankle_walk \
+        else committed.get("ankle")
+    if ankle is not None:
+        record = {**record, "ankle": ankle}
     duties = sizing.duties_from_walk(record["duties"])
     fits = sizing.fit_machine(duties, catalogue, limits.required_static_safety_factor,
                               limits.required_rating_life_h, SHAFT_BORE_M)
+    ankle_fit = fit_ankle(ankle, catalogue, limits) if ankle is not None else None
     print("\n".join(line[1:] for line in sizing.fit_table(fits)))
     print(f"total bearing mass {machine_bearing_mass_kg(fits):.3f} kg (both legs, shaft)")
+    if ankle_fit is not None:
+        print("sprung ankle, reported, not judged, not in the model:")
+        print("\n".join(line[1:] for line in sizing.fit_table({"ankle": ankle_fit})))
     if args.write:
         DUTIES.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
         FITTED.write_text(fitted_bearings_yaml(fits, record))
-        LIMITS.write_text(limits_yaml(fits, limits, record))
+        LIMITS.write_text(limits_yaml(fits, limits, record, ankle_fit))
         print(f"wrote {DUTIES.name}, {FITTED.name}, {LIMITS.name}")
     return 0
 
@@ -86,6 +109,34 @@ def duties_record(walk_dir: Path) -> dict:
                                            "equivalent_speed_rpm")}
                    for pin, b in sorted(summary["bearings"].items())},
     }
+
+
+def ankle_record(walk_dir: Path, record: dict) -> dict:
+    """A sprung ankle's pins' duties from the sprung reference's walk, which must
+    walk the same patient and support as ``record``'s."""
+    walk = duties_record(walk_dir)
+    for key in ("patient_mass_kg", "body_weight_support_percent", "steps"):
+        if walk[key] != record[key]:
+            sys.exit(f"--ankle-walk {walk_dir}: {key} = {walk[key]!r}, the sizing walk's "
+                     f"is {record[key]!r}: walk the same patient and settings")
+    summary = json.loads((walk_dir / "summary.json").read_text())
+    geometry = summary["provenance"]["geometry_file"]
+    walk["walk_command"] = walk["walk_command"].replace(
+        " --out DIR", f" --geometry {geometry} --out DIR")
+    walk["duties"] = {pin: d for pin, d in walk["duties"].items()
+                      if pin.endswith("_" + ANKLE_JOINT[0])}
+    if not walk["duties"]:
+        sys.exit(f"--ankle-walk {walk_dir}: its summary has no ankle pin: walk a "
+                 "geometry with a sprung ankle")
+    return walk
+
+
+def fit_ankle(ankle: dict, catalogue, limits) -> "sizing.PinFit":
+    """The pair the rule fits to a sprung ankle's pins (a leg pin's bores)."""
+    duties = sizing.duties_from_walk(ankle["duties"])[ANKLE_JOINT[0]]
+    return sizing.fit_joint(ANKLE_JOINT[0], duties, catalogue,
+                            limits.required_static_safety_factor,
+                            limits.required_rating_life_h)
 
 
 def machine_bearing_mass_kg(fits: dict) -> float:
@@ -189,17 +240,28 @@ required_rating_life_h: {life!r}
 """
 
 
-def limits_yaml(fits: dict, limits, record: dict) -> str:
-    """analyses/limits.yaml with the fit's bearings and pin allowables."""
+def limits_yaml(fits: dict, limits, record: dict, ankle_fit=None) -> str:
+    """analyses/limits.yaml with the fit's bearings and pin allowables, and a
+    sprung ankle's pair (``ankle_fit``, reported, not judged: no allowable)."""
     joints = MACHINE_JOINT_NAMES + LEG_JOINT_NAMES
+    fit = sizing.fit_table(fits)
+    bearings = [sizing.limits_bearing_line(j, fits[j]) for j in joints]
+    if ankle_fit is not None:
+        fit += ["# A sprung ankle's pin M: the same rule, reported, not judged (no force",
+                "#   allowable; the model does not carry its mass: exodrake.results.limits.",
+                "#   REPORTED_JOINT_NAMES), at",
+                *textwrap.wrap(walk_basis(record["ankle"]) + ":", 82, initial_indent="#   ",
+                               subsequent_indent="#   "),
+                *sizing.fit_table({ANKLE_JOINT[0]: ankle_fit})]
+        bearings.append(sizing.limits_bearing_line(ANKLE_JOINT[0], ankle_fit))
     return LIMITS_TEMPLATE.format(
         basis="\n".join(textwrap.wrap(walk_basis(record), 82, initial_indent="#   ",
                                        subsequent_indent="#   ")),
         basis_short=f"a {record['patient_mass_kg']:g} kg patient walking",
-        fit="\n".join(sizing.fit_table(fits)),
+        fit="\n".join(fit),
         forces="\n".join(f"  {j}: {round(sizing.pin_allowable_peak_N(fits[j]), 3)!r}"
                          for j in joints),
-        bearings="\n".join(sizing.limits_bearing_line(j, fits[j]) for j in joints),
+        bearings="\n".join(bearings),
         torque=limits.shaft_peak_torque_Nm, power=limits.motor_peak_power_W,
         pressure=limits.contact_peak_pressure_Pa, s0=limits.required_static_safety_factor,
         life=limits.required_rating_life_h)

@@ -334,7 +334,9 @@ def bearing_margin(bearing: dict, limits_figures: dict | None = None) -> float:
 
 def bearing_table(walk_summary: dict | None, limits: Limits,
                   title: str = "Bearings while walking") -> Table | None:
-    """Every pin's bearing figures, sorted by margin (smallest first)."""
+    """Every pin's bearing figures, sorted by margin (smallest first); a pin the
+    limits do not judge (a sprung ankle's, exodrake.results.limits.REPORTED_JOINT_NAMES)
+    last, its margin against the same rule shown and marked "reported, not judged"."""
     if not walk_summary or not walk_summary.get("bearings"):
         return None
     required = {"s0": limits.required_static_safety_factor,
@@ -342,26 +344,34 @@ def bearing_table(walk_summary: dict | None, limits: Limits,
     rows = []
     for joint, b in walk_summary["bearings"].items():
         base = joint if joint in limits.bearings else joint.split("_", 1)[1]
-        s0_required = required_minimum(limits, base, "s0")
+        judged = b.get("judged", True)
+        s0_required = required_minimum(limits, base, "s0") if base in limits.bearings \
+            else None
         margin = bearing_margin(b, dict(required, s0=s0_required))
-        rows.append((margin, [joint, b["designation"], b["peak_load_N"], b["s0"], s0_required,
-                              b["s0_20ms_mean"], b["equivalent_load_N"],
-                              b["oscillation_angle_deg"], b["swept_angle_per_revolution_deg"],
-                              b["equivalent_speed_rpm"], b["L10_h"],
-                              None if not math.isfinite(margin) else 100.0 * margin]))
-    rows.sort(key=lambda r: (math.inf if not math.isfinite(r[0]) else r[0], r[1][0]))
-    classes = ["fail" if math.isfinite(m) and m < 0 else "pass" for m, _ in rows]
+        rows.append(((not judged, math.inf if not math.isfinite(margin) else margin, joint),
+                     judged, margin,
+                     [joint if judged else f"{joint} (reported, not judged)",
+                      b["designation"] or "none named", b["peak_load_N"], b.get("s0"),
+                      s0_required, b.get("s0_20ms_mean"), b["equivalent_load_N"],
+                      b["oscillation_angle_deg"], b["swept_angle_per_revolution_deg"],
+                      b["equivalent_speed_rpm"], b.get("L10_h"),
+                      None if not math.isfinite(margin) else 100.0 * margin]))
+    rows.sort(key=lambda r: r[0])
+    classes = ["" if not judged else "fail" if math.isfinite(m) and m < 0 else "pass"
+               for _, judged, m, _ in rows]
     return Table(
         f"{title}, sorted by margin (s0 = C0 / peak load; equivalent load: cube mean over "
         "the steady revolutions, weighted by rotation; L10h: ISO 281 basic rating life in "
         f"hours of walking; required s0 >= {fmt(required['s0'])} or the maker's minimum "
         f"for the kind if larger (drawn cups: 3), L10h >= {fmt(required['L10_h'])} h; "
         "margin: the smaller of s0/required - 1 and L10h/required - 1; the bearings are "
-        "those the limits file names)",
+        "those the limits file names" + ("" if all(judged for _, judged, _, _ in rows) else
+        "; a sprung ankle's pin is reported, not judged: the model does not carry its "
+        "bearing's mass; its swing is the walk's") + ")",
         ["pin", "bearings", "peak load [N]", "s0", "s0 required", "s0 on the 20 ms mean",
          "equivalent load [N]",
          "swing [deg]", "swept per revolution [deg]", "equivalent speed [r/min]", "L10h [h]",
-         "margin [%]"], [r for _, r in rows], classes)
+         "margin [%]"], [r for *_, r in rows], classes)
 
 
 #: The walking figures the page shows: (words, WalkFigures field, unit).

@@ -36,6 +36,8 @@ bearings are limited for the kinds ``on_floor``.)
 
 ``<pin>`` is ``shaft_A`` or ``<leg>_<joint>``; the bearing figures are those of
 :mod:`exodrake.walking.bearings` from the walk's loads and the bearings named here.
+A sprung ankle's pin may have its bearing named here too: reported, not judged
+(:data:`REPORTED_JOINT_NAMES` says why).
 
 A figure that is absent (walking not run) is not checked; a figure that is present
 but null (the stage could not compute it) fails the check, never passes silently.
@@ -59,6 +61,18 @@ from exodrake.results.figures import SCENARIO_KINDS, figure_name, hazard_names, 
 LEG_JOINT_NAMES = ("B", "C", "D", "E", "F6", "G", "H", "I", "J", "K", "hip", "knee")
 #: Joints not on a leg: the shaft bearing A.
 MACHINE_JOINT_NAMES = ("shaft_A",)
+#: Pins whose bearing a limits file may name, to be reported but not judged: a
+#: sprung ankle's pin M (exodrake.machine.topology.ANKLE_JOINT).  Its pair is
+#: sized by the same rule (analyses/size_bearings.py, from the design patient's
+#: walk of the sprung reference), but the model does not carry its mass (the
+#: sole body is the plate alone, exodrake.machine.mass_properties), so its
+#: figures are not those of a machine that has it, as the other pins' are (the
+#: fit is repeated with the fitted masses until it no longer changes); and only
+#: a sprung geometry has the pin, where the verdict counts a limited figure a
+#: report lacks as INCOMPLETE.  Its figures (``walk.bearings.<leg>_ankle.*``,
+#: ``walk.peak_force_N.<leg>_ankle``) are in the summary and the report's bearing
+#: table, marked "reported, not judged"; it has no force allowable.
+REPORTED_JOINT_NAMES = ("ankle",)
 #: The scenario kind of a hazard run: each is a walk (exodrake.walking.hazards).
 HAZARD_KIND = "walk"
 
@@ -86,15 +100,17 @@ class Limits:
     shaft_peak_torque_Nm: float = math.nan  # peak |crank torque| on the shaft [N m]
     motor_peak_power_W: float = math.nan  # peak |mechanical power| at the shaft [W]
     contact_peak_pressure_Pa: float = math.nan  # peak sole-ground contact pressure [Pa]
-    # The bearings of every pin; keys: LEG_JOINT_NAMES and MACHINE_JOINT_NAMES.
+    # The bearings of every pin; keys: LEG_JOINT_NAMES and MACHINE_JOINT_NAMES, and
+    # optionally REPORTED_JOINT_NAMES (reported, not judged).
     bearings: dict[str, Bearing] = dataclasses.field(default_factory=dict)
     required_static_safety_factor: float = math.nan  # s0 = C0 / peak load, at least [-]
     required_rating_life_h: float = math.nan  # ISO 281 L10h of walking, at least [h]
 
 
-def _check_joint_keys(table: dict, where: str, need: str) -> None:
-    """Every key of ``table`` a joint name, and every joint a key of it."""
-    known = set(LEG_JOINT_NAMES) | set(MACHINE_JOINT_NAMES)
+def _check_joint_keys(table: dict, where: str, need: str, optional=()) -> None:
+    """Every key of ``table`` a joint name (or one of ``optional``), and every
+    joint a key of it."""
+    known = set(LEG_JOINT_NAMES) | set(MACHINE_JOINT_NAMES) | set(optional)
     for key in table:
         if key not in known:
             raise UsageError(f"{where} has unknown joint {key!r}: allowed are "
@@ -114,8 +130,10 @@ def validate_limits(limits: Limits, source: str = "limits") -> Limits:
                   motor_peak_power_W=limits.motor_peak_power_W,
                   contact_peak_pressure_Pa=limits.contact_peak_pressure_Pa)
     _check_joint_keys(limits.bearings, f"{source}: bearings",
-                      "every pin needs its bearing (designation, count, C, C0, source)")
-    for key in MACHINE_JOINT_NAMES + LEG_JOINT_NAMES:
+                      "every pin needs its bearing (designation, count, C, C0, source)",
+                      optional=REPORTED_JOINT_NAMES)
+    for key in MACHINE_JOINT_NAMES + LEG_JOINT_NAMES + tuple(
+            k for k in REPORTED_JOINT_NAMES if k in limits.bearings):
         b = limits.bearings[key]
         if not b.designation or not b.source:
             raise UsageError(f"{source}: bearings.{key}: designation and source must be "

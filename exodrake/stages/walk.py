@@ -46,7 +46,10 @@ nothing is left behind):
   with each one's time and the peaks of |Fx| and |Fz|; ``bearings.<joint>``
   (exodrake.walking.bearings: the bearings named in ``--limits``, ``s0``,
   ``equivalent_load_N``, ``oscillation_angle_deg``, ``L10_h`` in hours of
-  walking, ...); ``momentum_balance`` (Drake's port forces against every
+  walking, ...; a sprung ankle's pin ``<leg>_ankle`` too, its swing the walk's,
+  ``judged`` False: reported, not judged, exodrake.results.limits); a sprung
+  ankle's ``ankle.<leg>_force_port_residual_N`` (its pin force by Newton-Euler
+  against Drake's port); ``momentum_balance`` (Drake's port forces against every
   body's momentum change, tolerance 1 % of the peak pin force);
   ``pin_force_routes`` (the per-step Newton-Euler pin forces that every force
   figure comes from, against Drake's reaction port at every 4th row, and the
@@ -435,7 +438,8 @@ def hazard_summary(name: str, leg, config: WalkConfig, result: WalkResult, summa
     checks = check_limits(figures, limits)
     failed = [c for c in checks if not c.passed]
     peaks = summary["peak_force_N"]
-    s0 = {j: b["s0"] for j, b in summary["bearings"].items()}
+    # The pins the limits judge (a sprung ankle's is reported, not judged).
+    s0 = {j: b["s0"] for j, b in summary["bearings"].items() if b.get("judged", True)}
     finding = ("completed" if stopped is None else
                f"stopped at t = {stopped[0]:.4f} s: {stopped[1]}")
     first = where.get("obstacle_first_contact_time_s")

@@ -324,8 +324,16 @@ def bearing_summary(result: WalkResult, config: WalkConfig, limits: Limits,
                     pin_angles: dict, peaks: dict) -> dict:
     """bearings.<joint> for every pin (exodrake.walking.bearings, equations B1-B6): the
     pin's ratings, s0 (raw peak and 20 ms mean peak), the cube-mean equivalent
-    load over the steady revolutions, the swing and swept angle from the
-    kinematics, the equivalent speed and L10h in hours of walking."""
+    load over the steady revolutions, the swing and swept angle, the equivalent
+    speed and L10h in hours of walking.
+
+    A linkage pin's swing and swept angle are the kinematics' (``pin_angles``,
+    one closed revolution).  A sprung ankle's are the walk's (the spring, not
+    the linkage, sets its angle): the largest swing of its angle in a steady
+    revolution and the rotation it swept per steady revolution, both over every
+    time step.  The ankle's pin is reported, not judged (its entry's ``judged`` is
+    False; why: :data:`exodrake.results.limits.REPORTED_JOINT_NAMES`); without a
+    bearing named for it its entry is its duty alone."""
     loads = result.joint_loads
     period = loads.revolution_period_s
     n_complete = int(math.floor(float(result.time_s[-1]) / period + 1e-6))
@@ -334,41 +342,76 @@ def bearing_summary(result: WalkResult, config: WalkConfig, limits: Limits,
     out = {}
     for j, name in enumerate(loads.peak):  # the model's joints, JOINT_NAMES' order
         base = name if name in limits.bearings else name.split("_", 1)[1]
-        if base == ANKLE_JOINT[0] and base not in limits.bearings:
-            continue  # a sprung ankle's pin has no fitted bearing in the limits file
-        bearing = limits.bearings[base]
-        rating = iso281.BEARING_KINDS[bearing.kind]
-        C = iso281.pin_dynamic_rating_N(bearing.dynamic_rating_C_N, bearing.count,
-                                        rating.pair_rating_exponent)
-        C0 = iso281.pin_static_rating_N(bearing.static_rating_C0_N, bearing.count)
-        swing, swept = iso281.swing_and_swept_rad(pin_angles[base])
         cube = float(np.sum(loads.cube_rotation_sum[revs, j])) if revs else 0.0
         rot = float(np.sum(loads.rotation_sum_rad[revs, j])) if revs else 0.0
+        walking_swept = rot / len(revs) if revs else math.nan
+        if base == ANKLE_JOINT[0]:
+            leg = name.split("_", 1)[0]
+            swing, swept = ankle_swing_rad(result, leg, revs, period), walking_swept
+        else:
+            swing, swept = iso281.swing_and_swept_rad(pin_angles[base])
         P = iso281.cube_mean_load_N(cube, rot)
-        n_eq = iso281.equivalent_speed_rpm(swept, crank_rpm)
+        n_eq = iso281.equivalent_speed_rpm(swept, crank_rpm) if math.isfinite(swept) \
+            else math.nan
         peak = peaks[name]
-        out[name] = {
-            "designation": f"{bearing.count} x {bearing.designation}",
-            "kind": bearing.kind,
-            "source": bearing.source,
-            "pin_dynamic_rating_C_N": C, "pin_static_rating_C0_N": C0,
+        duty = {
             "peak_load_N": peak["F_N"], "peak_load_time_s": peak["time_s"],
-            "s0": iso281.static_safety_factor(C0, peak["F_N"]),
-            "s0_20ms_mean": iso281.static_safety_factor(C0, peak.get("F_20ms_mean_peak_N",
-                                                                     peak["F_N"])),
             "equivalent_load_N": P,
             "oscillation_angle_deg": math.degrees(swing),
             "swept_angle_per_revolution_deg": math.degrees(swept),
-            "swept_angle_per_revolution_walking_deg":
-                math.degrees(rot / len(revs)) if revs else math.nan,
+            "swept_angle_per_revolution_walking_deg": math.degrees(walking_swept),
             "equivalent_speed_rpm": n_eq,
-            "L10_h": iso281.rating_life_h(C, P, n_eq, rating.life_exponent)
-            if math.isfinite(P) else math.nan,
             "steady_revolutions": len(revs) if n_complete >= 2 else 0,
             "fretting_may_govern": bool(name != "shaft_A"
                                         and math.degrees(swing) < iso281.FRETTING_SWING_DEG),
         }
+        if base not in limits.bearings:  # only a sprung ankle may lack one (Limits)
+            out[name] = {"designation": None, "judged": False, **duty}
+            continue
+        out[name] = {**_bearing_figures(limits.bearings[base], peak, P, n_eq), **duty}
+        if base == ANKLE_JOINT[0]:
+            out[name]["judged"] = False
     return out
+
+
+def _bearing_figures(bearing, peak: dict, P_N: float, n_eq_rpm: float) -> dict:
+    """A pin's bearing, its ratings, s0 and L10h (B1-B5) under its duty."""
+    rating = iso281.BEARING_KINDS[bearing.kind]
+    C = iso281.pin_dynamic_rating_N(bearing.dynamic_rating_C_N, bearing.count,
+                                    rating.pair_rating_exponent)
+    C0 = iso281.pin_static_rating_N(bearing.static_rating_C0_N, bearing.count)
+    return {
+        "designation": f"{bearing.count} x {bearing.designation}",
+        "kind": bearing.kind,
+        "source": bearing.source,
+        "pin_dynamic_rating_C_N": C, "pin_static_rating_C0_N": C0,
+        "s0": iso281.static_safety_factor(C0, peak["F_N"]),
+        "s0_20ms_mean": iso281.static_safety_factor(C0, peak.get("F_20ms_mean_peak_N",
+                                                                 peak["F_N"])),
+        "L10_h": iso281.rating_life_h(C, P_N, n_eq_rpm, rating.life_exponent)
+        if math.isfinite(P_N) and math.isfinite(n_eq_rpm) else math.nan,
+    }
+
+
+def ankle_step_angle_rad(result: WalkResult, leg: str) -> np.ndarray:
+    """A sprung ankle's angle after every time step [rad]: the discrete plant's
+    update q+ = q0 + dt v+ from its angle before the first step and its rate
+    after every step (the rows' angles, Drake's positions, are these at the
+    rows: tests/walking/test_ankle_walk.py)."""
+    return result.ankle_initial_angle_rad[leg] + np.cumsum(
+        result.ankle_step_rate_rad_s[leg]) * result.time_step_s
+
+
+def ankle_swing_rad(result: WalkResult, leg: str, revolutions: list, period_s: float
+                    ) -> float:
+    """A sprung ankle's largest swing (max - min of its angle, every time step,
+    :func:`ankle_step_angle_rad`) within one of ``revolutions`` (indices, each
+    ``period_s`` long) [rad]; the 5 ms rows miss the extremes of the landing
+    (by 2.5 % of the swing in the test walk)."""
+    t, q = result.joint_loads.step_time_s, ankle_step_angle_rad(result, leg)
+    swings = [float(np.ptp(q[sel])) for r in revolutions
+              if (sel := (t > r * period_s - 1e-9) & (t <= (r + 1) * period_s + 1e-9)).any()]
+    return max(swings) if swings else math.nan
 
 
 def paper_comparison(steps: int, distance_m: float, step_height_m: float,

@@ -100,6 +100,19 @@ def test_unknown_and_missing_joints_are_errors(tmp_path):
         load_limits(path)
 
 
+def test_the_ankle_bearing_is_optional_and_checked_when_named(tmp_path):
+    """A limits file may name a sprung ankle's bearing (reported, not judged) or
+    not; one it names is validated as the others are."""
+    text = DEFAULT_LIMITS_FILE.read_text()
+    ankle = re.search(r"^  ankle: \{.*\n.*\n", text, re.M).group()
+    path = tmp_path / "limits.yaml"
+    path.write_text(text.replace(ankle, ""))
+    assert "ankle" not in load_limits(path).bearings
+    path.write_text(text.replace(ankle, ankle.replace("count: 2", "count: 0")))
+    with pytest.raises(UsageError, match=r"bearings\.ankle\.count = 0"):
+        load_limits(path)
+
+
 # ---------------------------------------------------------------------------
 # check_limits
 def test_margins_and_verdicts(limits):

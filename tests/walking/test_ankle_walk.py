@@ -1,7 +1,7 @@
 """A short walk of the sprung test geometry: the ankle's torque by Newton-Euler
 against its spring-damper law, every body balanced, both pin-force routes (the
 ankle's pin force among them), the ankle inside its stops, the sole's pitch in
-stance."""
+stance, the ankle pin's bearing (reported, not judged)."""
 
 import math
 
@@ -9,8 +9,12 @@ import numpy as np
 import pytest
 
 from exodrake.machine.anthropometry import PatientConfig
+from exodrake.machine.kinematics import pin_relative_angles
+from exodrake.results.figures import walk_figures
+from exodrake.results.limits import check_limits, limits_table, load_limits, required_minimum
+from exodrake.scenario import DEFAULT_LIMITS_FILE
 from exodrake.stages.walk import make_config
-from exodrake.walking.metrics import walk_summary
+from exodrake.walking.metrics import ankle_step_angle_rad, bearing_summary, walk_summary
 from exodrake.walking.simulation import simulate_walk
 from tests.helpers import sprung_geometry
 
@@ -57,12 +61,71 @@ def test_ankle_torque_by_newton_euler_is_drakes_reaction_port(walk, summary):
         assert summary["ankle"][f"{leg}_port_residual_relative"] <= PORT_TOLERANCE
 
 
+@pytest.fixture(scope="module")
+def bearings(walk, summary):
+    config = make_config(PatientConfig(75.0, 1.75), duration_s=0.5)
+    return bearing_summary(walk, config, load_limits(DEFAULT_LIMITS_FILE),
+                           pin_relative_angles(sprung_geometry()), summary["peak_joint_forces"])
+
+
 def test_the_ankle_pin_force_by_newton_euler_is_drakes_reaction_port(summary):
     for leg in ("left", "right"):
         assert summary["ankle"][f"{leg}_force_port_residual_relative"] <= FORCE_PORT_TOLERANCE
         # Not vacuous: the ankle carries the stance, more than half the weight
         # carried (measured 1.2 and 4.0 times it, the right leg landing).
         assert summary["peak_force_N"][f"{leg}_ankle"] > 0.5 * summary["weight_carried_N"]
+
+
+def test_the_ankle_angle_every_step_is_drakes_at_the_rows(walk):
+    """The every-step angle the bearing's swing is taken from (q+ = q0 + dt v+)
+    against Drake's positions at the 5 ms rows: to 1e-12 rad (measured 2e-16)."""
+    index = np.searchsorted(walk.joint_loads.step_time_s, walk.time_s - 1e-9)
+    for leg, q_rows in walk.ankle_angle_rad.items():
+        assert np.max(np.abs(ankle_step_angle_rad(walk, leg)[index] - q_rows)) <= 1e-12
+
+
+def test_a_sprung_walk_names_the_ankle_bearing_reported_not_judged(walk, bearings):
+    limits = load_limits(DEFAULT_LIMITS_FILE)
+    named = limits.bearings["ankle"]
+    floor = required_minimum(limits, "ankle", "s0")
+    assert floor == 3.0  # a drawn cup: NTN's minimum over the rule's 2
+    for leg in ("left", "right"):
+        b = bearings[f"{leg}_ankle"]
+        assert b["designation"] == f"{named.count} x {named.designation}"
+        assert b["judged"] is False
+        assert b["s0"] == pytest.approx(named.count * named.static_rating_C0_N
+                                        / b["peak_load_N"], rel=1e-12)
+        # At 75 kg the pair sized for 200 kg has room (measured s0 19.9 and 5.8).
+        assert b["s0"] >= floor and b["L10_h"] >= limits.required_rating_life_h
+        # Its swing is the walk's, every step (one partial revolution here), and
+        # the rows' angles sweep no more than the steps' and miss under 2 % of it.
+        q = ankle_step_angle_rad(walk, leg)
+        assert math.radians(b["oscillation_angle_deg"]) == pytest.approx(np.ptp(q), abs=1e-12)
+        assert b["oscillation_angle_deg"] > 1.0  # [deg] the ankle does swing
+        swept = math.radians(b["swept_angle_per_revolution_deg"])
+        rows = np.sum(np.abs(np.diff(np.concatenate(
+            [[walk.ankle_initial_angle_rad[leg]], walk.ankle_angle_rad[leg]]))))
+        assert 0.98 * swept <= rows <= swept * (1 + 1e-9)
+
+
+def test_the_limits_report_the_ankle_pin_but_do_not_judge_it(summary, bearings):
+    from exodrake.reporting.sections import bearing_table
+
+    limits = load_limits(DEFAULT_LIMITS_FILE)
+    assert not [name for name in limits_table(limits) if "ankle" in name]
+    figures, _ = walk_figures({**summary, "bearings": bearings})
+    assert figures["walk.bearings.left_ankle.s0"] == bearings["left_ankle"]["s0"]
+    assert "walk.peak_force_N.left_ankle" in figures
+    checks = check_limits(figures, limits)
+    assert checks and not [c for c in checks if "ankle" in c.figure]
+    table = bearing_table({"bearings": bearings}, limits)
+    ankle_rows = [(row, cls) for row, cls in zip(table.rows, table.classes)
+                  if "ankle" in row[0]]
+    assert sorted(row[0] for row, _ in ankle_rows) == ["left_ankle (reported, not judged)",
+                                                       "right_ankle (reported, not judged)"]
+    assert all(cls == "" for _, cls in ankle_rows)  # neither pass nor fail
+    assert table.rows[-2:] == [row for row, _ in ankle_rows]  # after the judged pins
+    assert "reported, not judged" in table.caption
 
 
 def test_every_body_balances_and_the_routes_agree(summary):

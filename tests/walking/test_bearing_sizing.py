@@ -187,6 +187,32 @@ def test_the_model_carries_the_fitted_bearings():
             fit.bearing.designation, fit.count, fit.bearing.mass_kg), joint
 
 
+def test_the_limits_file_names_the_rules_ankle_bearing_for_the_committed_ankle_duties():
+    """A sprung ankle's pin M: the pair the same rule fits to the committed duties
+    of the design patient's walk of the sprung reference (both legs), named in the
+    limits file with no force allowable, and not among the bearings the model
+    carries (reported, not judged: exodrake.results.limits.REPORTED_JOINT_NAMES)."""
+    record, limits, _ = _committed_fit()
+    ankle = record["ankle"]
+    for key in ("patient_mass_kg", "body_weight_support_percent", "steps"):
+        assert ankle[key] == record[key], key  # the same patient and walk
+    assert "--geometry tests/fixtures/v1_sprung.yaml" in ankle["walk_command"]
+    duties = sizing.duties_from_walk(ankle["duties"])
+    assert sorted(duties) == ["ankle"]
+    assert sorted(d.pin for d in duties["ankle"]) == ["left_ankle", "right_ankle"]
+    fit = sizing.fit_joint("ankle", duties["ankle"], sizing.load_catalogue(CATALOGUE_FILE),
+                           limits.required_static_safety_factor,
+                           limits.required_rating_life_h)
+    b = limits.bearings["ankle"]
+    assert (b.designation, b.kind, b.count) == (fit.bearing.designation, fit.bearing.kind,
+                                                fit.count)
+    assert (b.dynamic_rating_C_N, b.static_rating_C0_N) == (
+        fit.bearing.dynamic_rating_C_N, fit.bearing.static_rating_C0_N)
+    assert fit.s0 >= fit.s0_required == 3.0 and fit.L10_h >= limits.required_rating_life_h
+    assert "ankle" not in limits.joint_peak_force_N
+    assert "ankle" not in load_fitted_bearings(FITTED_BEARINGS_FILE)
+
+
 def test_pin_ratings_of_the_kinds():
     """ISO 281: i bearings as a unit rate i^0.7 C (ball), i^(7/9) C (roller); C0 x i."""
     assert iso281.pin_dynamic_rating_N(1000.0, 2, iso281.BEARING_KINDS[
