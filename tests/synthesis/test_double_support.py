@@ -33,12 +33,17 @@ def _advance_between(kin, phi_from_rad: float, phi_to_rad: float) -> float:
     return integral(phi_to_rad) - integral(phi_from_rad)
 
 
-def test_the_walk_advances_as_the_lower_envelope_predicts():
+V1_FILE = REFERENCE_GEOMETRY_FILE.parent / "geometries" / "v1_2026-12.yaml"
+
+
+@pytest.mark.parametrize("geometry_file", [V1_FILE, REFERENCE_GEOMETRY_FILE],
+                         ids=["v1", "reference"])
+def test_the_walk_advances_as_the_lower_envelope_predicts(geometry_file):
     """Without slip the frame moves at the backward speed of the lowest sole point
-    of the two legs: over a 0.6 s walk of the reference at 75 kg the frame's
-    travel is the envelope's, within 3 % (measured -0.8 %; over 5 revolutions
-    -0.1 %: the slip in double support)."""
-    g = load_geometry(REFERENCE_GEOMETRY_FILE)
+    of the two legs: over a 0.6 s walk at 75 kg the frame's travel is the
+    envelope's, within 3 % (measured: v1 -0.8 %, over 5 revolutions -0.1 %, its
+    slip in double support; the reference, v7, +0.005 %)."""
+    g = load_geometry(geometry_file)
     walk = simulate_walk(g, make_config(PatientConfig(75.0, 1.75), duration_s=0.6))
     kin = solve_leg(g, crank_samples(SAMPLES))
     phi = np.unwrap(walk.crank_angle_rad)
