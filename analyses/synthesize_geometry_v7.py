@@ -22,15 +22,18 @@ cannot give one: :mod:`exodrake.synthesis.patient_leg`).  Its walk falls short
    in (weight 1): 1500 mm in 5 revolutions, pins 2.5 kN, but the feet fight.
 2. ``b``: ``a`` with the stance knee capped at 40 deg and the foot points' speeds
    and heights asked equal where both are on the floor
-   (:func:`~exodrake.synthesis.double_support.foot_point_fight_residuals`).
+   (:func:`~exodrake.synthesis.double_support.foot_point_fight_residuals`), the
+   stance load case weighted 2.
 3. ``c``: ``b`` with the lowest sole points' speeds asked equal where both
    soles carry (:func:`~exodrake.synthesis.double_support.sole_fight_residuals`):
-   slip under 1 mm, but the feet, now stuck, fight harder (pins 3.3 kN).
+   slip under 1 mm, but the feet, now stuck, fight harder (pins 3.2 kN).
 4. The front: the geometry's numbers blended from ``b`` (t = 0) to ``c``
-   (t = 1).  Walked at 75 kg, slip falls from 17.9 to 0.2 mm per leg over 3
-   revolutions while the largest pin force rises from 2.1 to 3.3 kN: a sliding
-   foot bounds the fight by friction, a stuck one by the linkage.  v7 is t =
-   0.25, the least pin load with slip within the 5 mm acceptance figure.
+   (t = 1).  Walked at 75 kg, slip falls from 33 to 0.2 mm per leg over 3
+   revolutions while the largest pin force rises from 1.9 to 3.2 kN: a sliding
+   foot bounds the fight by friction, a stuck one by the linkage.
+5. The row t = 0.6 with its transmission angles lifted over the report's 30 deg
+   check (:func:`lift_transmission`; every row of the front sits at 29.7-29.9
+   deg): slip 2.3 mm, largest pin force 2.04 kN, 1486 mm in 5 revolutions.
 
 The results are in ``analyses/geometries/README.md`` (v7's row) and in the header
 of ``analyses/geometries/v7_2026-12.yaml``.

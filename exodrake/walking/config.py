@@ -19,7 +19,7 @@ GRAVITY_M_S2 = 9.81  # Drake's default gravity magnitude, along -z [m/s^2]
 #: time step from which every halving changes no joint's raw peak, 20 ms mean peak
 #: or 95th percentile by 2 % or more and the loop gap stays within
 #: BALL_GAP_TOLERANCE_M (on the reference, 0.5 ms keeps the gap but its halving
-#: moves left B's raw peak by 2.5 %).
+#: moves the left knee's raw peak by 4.5 %).
 DEFAULT_TIME_STEP_S = 2.5e-4
 #: Loop-closure gap allowed throughout a run with ball constraints [m].
 BALL_GAP_TOLERANCE_M = 1e-5

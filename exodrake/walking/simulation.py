@@ -65,10 +65,10 @@ paper ("this frame is allowed to translate vertically and horizontally").
   the largest step from which every halving changes no joint's raw peak, peak
   of the 20 ms mean or 95th percentile by 2 % or more and keeps the
   ball-constraint loop gap (about a dt^2) within 1e-5 m.  On the reference
-  geometry (v7), halving 0.5 ms moves left B's raw peak by 2.5 % (gap
-  7.1e-6 m), halving 0.25 ms no figure by more than 1.3 % (right F6's raw
-  peak; hip 0.02 %, knee 0.1 %; gap 1.8e-6 m): a pin's raw peak, not the gap,
-  binds at 0.5 ms.
+  geometry (v7), halving 0.5 ms moves the left knee's raw peak by 4.5 % (gap
+  7.4e-6 m), halving 0.25 ms no figure by more than 1.0 % (the right knee's
+  raw peak; hip 0.9 %; gap 1.8e-6 m): a pin's raw peak, not the gap, binds at
+  0.5 ms.
 
 Initial state: at t = 0 the crank is at the angle where the left foot is in the
 middle of its stance (:func:`start_crank_angle_rad`; the set point is
