@@ -4,8 +4,9 @@ foot path that matters is M's) or fixed to the shank (``rigid``).
 Method (deterministic: a seeded start, fixed sample counts and evaluation
 limits, one process):
 
-1. The start: the reference geometry scaled by the patient's height over the
-   design patient's (a geometrically similar leg), its thigh and shank set to
+1. The start: v1 (:data:`START_GEOMETRY_FILE`, the paper comparison's leg,
+   the first reference) scaled by the patient's height over the design
+   patient's (a geometrically similar leg), its thigh and shank set to
    the patient's (:mod:`exodrake.synthesis.stride`), its joint points moved by
    a seeded random offset of :data:`START_JITTER_M` (times the scale).
 2. A continuation of polishes (:mod:`exodrake.synthesis.polish`) on the
@@ -19,7 +20,7 @@ limits, one process):
    largest pin force among the best step and those meeting every target it
    met with a stance at most 2 deg shorter.
 
-What binds: the stance.  From the reference the polish keeps the knee straight
+What binds: the stance.  From v1 the polish keeps the knee straight
 through the stance, so M swings on an arc of the leg's length about the hip and
 leaves the 1.5 mm band after about 2 sqrt(2 R 1.5 mm) of travel (122 deg at the
 1.75 m patient's speed); a level stroke of 185 deg under a knee of at most
@@ -37,13 +38,16 @@ import numpy as np
 
 from exodrake.machine.gait import (frame_fixed_figures, gait_metrics, judge_targets,
                                    stance_indices, targets_for_advance)
-from exodrake.machine.geometry import (REFERENCE_GEOMETRY_FILE, Ankle, LegGeometry,
+from exodrake.machine.geometry import (REPO_ROOT, Ankle, LegGeometry,
                                        load_geometry, validate_geometry)
 from exodrake.machine.kinematics import AssemblyError, crank_samples, solve_leg
 from exodrake.synthesis import polish as po
 from exodrake.synthesis.stride import Stride, knee_maxima, patient_stride
 
 ANKLE_KINDS = ("sprung", "rigid")
+#: Where every fit starts: v1, whose knee is near straight in stance (the
+#: basin a leg with a normal stance knee needs), not the crouched reference.
+START_GEOMETRY_FILE = REPO_ROOT / "analyses" / "geometries" / "v1_2026-12.yaml"
 CRANK_SPEED_RAD_S = 4.0  # the paper's [rad/s]
 FIGURE_SAMPLES = 720
 START_JITTER_M = 0.002  # seeded offset of the start's joint points [m]
@@ -78,8 +82,9 @@ DEFAULT_ANKLE_STOPS_RAD = (Ankle().lower_stop_rad, Ankle().upper_stop_rad)
 
 
 def scaled_reference(stride: Stride) -> LegGeometry:
-    """The reference geometry with every length and point times the stride's scale."""
-    g = load_geometry(REFERENCE_GEOMETRY_FILE)
+    """v1 (:data:`START_GEOMETRY_FILE`) with every length and point times the
+    stride's scale."""
+    g = load_geometry(START_GEOMETRY_FILE)
     k = stride.scale
     for p in (g.pivots.E, g.pivots.F):
         p.x_m, p.z_m = p.x_m * k, p.z_m * k
