@@ -16,7 +16,7 @@ import pytest
 
 from exodrake.outputs import MANIFEST_NAME
 from exodrake.cli import main
-from exodrake.machine.geometry import geometry_to_yaml, load_geometry
+from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, geometry_to_yaml, load_geometry
 from exodrake.machine.kinematics import POINT_NAMES
 from exodrake.machine.gait import GaitMetrics
 from tests.helpers import exit_status, handmade_geometry
@@ -119,15 +119,32 @@ def test_same_inputs_give_the_same_bytes(tmp_path, run_dir, geometry_file):
         assert (again / name).read_bytes() == (run_dir / name).read_bytes(), name
 
 
-def test_reference_geometry_by_default_meets_the_paper(tmp_path):
-    """The default run: the reference geometry, 720 samples, 4 rad/s."""
+def test_reference_geometry_by_default_gives_the_papers_stride(tmp_path):
+    """The default run: the reference geometry, 720 samples, 4 rad/s.  Its foot
+    lifts the paper's 50 mm and its stance carries the frame the paper's 150 mm
+    per half revolution (on M, the sole nearly level; the walk's lower-envelope
+    route gives 148.6 mm), on an ovoid longer than the paper's 150 mm because the
+    stance is half a revolution long."""
     out = tmp_path / "out"
     assert main(["kinematics", "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["samples"] == 720 and summary["crank_speed_rad_s"] == 4.0
     assert summary["step_height_m"] == pytest.approx(0.050, abs=0.002)
-    assert summary["step_length_m"] == pytest.approx(0.150, abs=0.005)
+    advance_on_M = summary["stance_length_m"] * 180.0 / summary["stance_angle_deg"]
+    assert advance_on_M == pytest.approx(0.150, rel=0.03)
+    assert summary["stance_angle_deg"] >= 180.0
+    assert summary["step_length_m"] > 0.150
     assert summary["max_drake_vs_closed_form_error_m"] <= 1e-9
+
+
+def test_v1_draws_the_papers_ovoid(tmp_path):
+    """v1, kept for the paper comparison: the paper's 50 x 150 mm foot path."""
+    out = tmp_path / "out"
+    v1 = REFERENCE_GEOMETRY_FILE.parent / "geometries" / "v1_2026-12.yaml"
+    assert main(["kinematics", "--out", str(out), "--geometry", str(v1)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["step_height_m"] == pytest.approx(0.050, abs=0.002)
+    assert summary["step_length_m"] == pytest.approx(0.150, abs=0.005)
 
 
 @pytest.mark.parametrize("option, value, allowed", [

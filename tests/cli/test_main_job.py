@@ -57,9 +57,13 @@ def test_physics_stays_where_the_paper_and_the_design_put_it(report):
     _, summary = report
     f = summary["figures"]
     walk = ReportFigures.from_flat(f).scenarios["walk"]
-    # Frame fixed: the paper's ovoid (tolerances).
+    # Frame fixed: the paper's 50 mm lift and 150 mm of frame advance per half
+    # revolution on M (its ovoid is longer: the stance is half a revolution).
     assert abs(f["kinematics.step_height_m"] - 0.050) <= 0.002
-    assert abs(f["kinematics.step_length_m"] - 0.150) <= 0.005
+    advance_on_M = f["kinematics.stance_length_m"] * 180.0 / f["kinematics.stance_angle_deg"]
+    assert abs(advance_on_M - 0.150) <= 0.150 * 0.03
+    # Walking: the paper's 1500 mm in 5 revolutions within 3 %.
+    assert abs(f["walk.distance_m"] - 1.500) <= 1.500 * 0.03
     # Walking: hip and knee forces largest along the vertical, as the paper reports.
     for leg in ("left", "right"):
         for joint in ("hip", "knee"):

@@ -235,7 +235,9 @@ def test_every_motion_row_keeps_its_pose_under_opensims_assembler(geometry, expo
     rows = range(table.getNumRows())
     crank_rad, marker_m = _replay_with_assembly(
         osim, exported / "exoskeleton.osim", table, expected, rows)
-    assert crank_rad < 1e-9
+    # The assembler meets the constraints to its accuracy, 1e-9 (OpenSim's
+    # default, in metres here): the crank may move by that much at its pin B.
+    assert crank_rad * geometry.lengths.AB_m < 1e-9
     assert marker_m < MARKER_TOL_M
 
     # Not vacuous: the same model with every coordinate a goal moves the crank.

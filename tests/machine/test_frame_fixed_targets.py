@@ -171,10 +171,11 @@ def test_targets_are_judged_at_their_bounds():
     assert missing["envelope_behind_hip_m"]["met"] is False
 
 
-def test_the_reference_geometry_against_the_targets(reference):
-    """What the reference geometry (v1) gives: its sole rocks on the heel edge
+def test_v1_against_the_targets():
+    """What v1, the first reference, gives: its sole rocks on the heel edge
     (stance 42.5 deg, advance 118 mm), its lever D reaches 590 mm behind the hip."""
-    f = _figures(reference, 720)
+    f = _figures(load_geometry(REFERENCE_GEOMETRY_FILE.parent / "geometries"
+                               / "v1_2026-12.yaml"), 720)
     assert f["ground_stance_point"] == "sole lowest point"
     assert f["ground_stance_angle_deg"] == pytest.approx(42.5, abs=0.5)
     assert f["stance_advance_per_half_rev_m"] == pytest.approx(0.1183, abs=1e-3)
@@ -183,6 +184,20 @@ def test_the_reference_geometry_against_the_targets(reference):
     judged = {r["figure"]: r["met"] for r in gait.judge_targets(f)}
     assert judged["step_height_m"] and judged["min_transmission_angle_deg"]
     assert not judged["stance_advance_per_half_rev_m"] and not judged["envelope_behind_hip_m"]
+
+
+def test_the_reference_geometry_against_the_targets(reference):
+    """What the reference geometry (v7) gives: M level over half a revolution
+    with the knee flexed, so the knee target binds (37.4 deg in stance against
+    20), the transmission sits at 30.3 deg and D 459 mm behind the hip."""
+    f = _figures(reference, 720)
+    judged = {r["figure"]: r["met"] for r in gait.judge_targets(f)}
+    assert judged["step_height_m"] and judged["hip_range_deg"] and judged["knee_range_deg"]
+    assert not judged["stance_knee_max_deg"]
+    assert f["stance_knee_max_deg"] == pytest.approx(37.4, abs=0.5)
+    assert f["min_transmission_angle_deg"] == pytest.approx(30.3, abs=0.2)
+    assert (f["envelope_behind_hip_point"], f["envelope_behind_hip_m"]) == (
+        "D", pytest.approx(0.459, abs=1e-3))
 
 
 def test_the_kinematics_summary_holds_the_figures_and_the_one_targets_table(tmp_path, reference):

@@ -78,7 +78,9 @@ def test_every_sdf_loads_and_steps_one_second_in_sap_without_warning_or_nan(name
         diagram = builder.Build()
         sim = Simulator(diagram)
         ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
-        plant.get_actuation_input_port().FixValue(ctx, np.zeros(plant.num_actuators()))
+        # A steady 2 N m on the shaft (under the frame-fixed walk's 6.3 N m peak):
+        # the linkage must turn, whatever its gravitational equilibrium.
+        plant.get_actuation_input_port().FixValue(ctx, np.full(plant.num_actuators(), 2.0))
         sim.AdvanceTo(1.0)
         x = plant.GetPositionsAndVelocities(ctx)
     assert np.all(np.isfinite(x))
@@ -86,8 +88,8 @@ def test_every_sdf_loads_and_steps_one_second_in_sap_without_warning_or_nan(name
     assert plant.get_joint_actuator(plant.GetJointActuatorIndices()[0]).joint().name() == "shaft_A"
     drake_records = [r for r in caplog.records if r.name.startswith("drake")]
     assert not drake_records, [r.getMessage() for r in drake_records]
-    # It really moved (gravity swings the 1-DoF linkage): a frozen model would pass
-    # the NaN check trivially.
+    # It really moved (the shaft's torque and gravity turn the 1-DoF linkage): a
+    # frozen model would pass the NaN check trivially.
     assert np.max(np.abs(x[: plant.num_positions()])) > 1e-3
 
 

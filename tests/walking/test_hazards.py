@@ -108,15 +108,28 @@ def test_slippery_patch_pair_friction():
         pair_coefficient_for(2.0, 0.8)
 
 
-def test_slippery_patch_slips_more_than_nominal(runs):
-    """Over the right sole's first stance the patch lets it slide further than
-    the nominal floor does (nominal: the same interval of a nominal walk)."""
+def test_slippery_patch_obeys_coulomb_on_the_right_soles_first_stance(runs):
+    """Over the right sole's first stance the patch's friction 0.2 bounds the
+    floor's shear, and the sole holds where it needs less and slides where it
+    needs that much (the reference v7 needs 0.085 of its normal force there: it
+    holds)."""
+    from exodrake.walking.hazards import SLIPPERY_MU
+
     s = summary(runs["slippery-patch"])
     t0, t1 = (s["hazard"]["predicted_right_landing_time_s"],
               s["hazard"]["predicted_right_lift_off_time_s"])
     table = pd.read_csv(runs["slippery-patch"] / "walk.csv")
-    during = (table["time_s"] > t0) & (table["time_s"] < t1)
-    assert table.loc[during, "right_slip_speed_m_s"].max() > 0.05  # [m/s] it slides
+    during = (table["time_s"] > t0) & (table["time_s"] < t1) \
+        & (table["right_contact_normal_N"] > 50.0)
+    assert during.sum() > 20  # the stance is in the run
+    need = (table.loc[during, "right_contact_tangential_N"].abs()
+            / table.loc[during, "right_contact_normal_N"])
+    slip = table.loc[during, "right_slip_speed_m_s"].abs()
+    assert need.max() <= SLIPPERY_MU * 1.02  # Coulomb's bound, SAP's regularisation aside
+    if need.max() < 0.9 * SLIPPERY_MU:
+        assert slip.max() < 1e-3  # [m/s] it holds
+    else:
+        assert slip.max() > 0.05  # [m/s] it slides
 
 
 def test_report_hazard_section_and_figures(runs):
