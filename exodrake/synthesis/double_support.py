@@ -5,7 +5,9 @@ the two feet not to fight while both are on the floor.
 The walk's frame moves at the backward speed of the sole point lowest of the two
 legs, so the frame advance per revolution is that lower envelope's speed
 integrated over the crank, and the frame's height follows the envelope's height.
-Both hold to the sampling: v1 254 mm predicted, 253.5 walked; v5 277.8 and 277.8.
+The advance holds to the sampling (v1 254 mm a revolution predicted, 253.5
+walked; v5 277.8 and 277.8; v7 297.2 and 297.2); the walk's frame height range
+is about 0.7 of the envelope's, the sole's sink taking the rest.
 
 Where both soles are within a few millimetres of the envelope (the sole's sink
 under load is up to about 3 mm) both carry load, and the linkage has one degree
