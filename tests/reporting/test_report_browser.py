@@ -15,6 +15,7 @@ text is read back with pypdf.  Without Chromium the test fails
 and says how to install it, unless EXODRAKE_NO_BROWSER=1 is set (CI never sets it).
 """
 
+import math
 import os
 import re
 import shutil
@@ -224,13 +225,17 @@ def _colour_centre_x(png: Path, kind: str) -> tuple[int, float]:
 
 
 def test_the_animation_follows_the_machine_and_shows_the_patient(report_dir, tmp_path):
-    """Two screenshots of animation.html as it plays (Chromium's virtual time): the
-    patient's leg is drawn, and it stays where it was on the screen while the floor
-    moves past (the frame walked about 0.15 m between them)."""
+    """Two screenshots of animation.html as it plays (Chromium's virtual time), half
+    a crank revolution apart, so that the legs have swapped poses and the drawn
+    leg's pixels sit where they were if the view follows the frame: the patient
+    is drawn, and stays on the screen while the floor moves past (the frame
+    walked about 0.15 m between them)."""
     binary = chromium()
     page = (report_dir / "animation.html").resolve().as_uri()
     shots = {}
-    for budget_ms in (300, 1400):
+    half_revolution_ms = round(1000 * math.pi / 4.0)  # at the walk's 4 rad/s
+    budgets_ms = (300, 300 + half_revolution_ms)
+    for budget_ms in budgets_ms:
         shot = tmp_path / f"animation_{budget_ms}.png"
         run = run_chromium(binary, tmp_path / f"profile-{budget_ms}",
                            "--enable-unsafe-swiftshader", "--window-size=900,650",
@@ -240,7 +245,7 @@ def test_the_animation_follows_the_machine_and_shows_the_patient(report_dir, tmp
                   if re.search(r"Uncaught|Refused to|net::ERR_", line)]
         assert not errors, "\n".join(errors)
         shots[budget_ms] = {k: _colour_centre_x(shot, k) for k in ("skin", "floor")}
-    early, late = shots[300], shots[1400]
+    early, late = shots[budgets_ms[0]], shots[budgets_ms[1]]
     assert early["skin"][0] > 1000 and late["skin"][0] > 1000  # the patient's leg is drawn
     floor_shift = late["floor"][1] - early["floor"][1]
     patient_shift = late["skin"][1] - early["skin"][1]
@@ -249,7 +254,7 @@ def test_the_animation_follows_the_machine_and_shows_the_patient(report_dir, tmp
     if os.environ.get("EXODRAKE_KEEP_SCREENSHOT") == "1":
         kept = REPO_ROOT / "reports" / "browser-test"
         kept.mkdir(parents=True, exist_ok=True)
-        shutil.copy(tmp_path / "animation_1400.png", kept / "animation.png")
+        shutil.copy(tmp_path / f"animation_{budgets_ms[1]}.png", kept / "animation.png")
 
 
 def test_the_print_is_a4_by_default_and_letter_on_request(tmp_path):
