@@ -15,7 +15,6 @@ text is read back with pypdf.  Without Chromium the test fails
 and says how to install it, unless EXODRAKE_NO_BROWSER=1 is set (CI never sets it).
 """
 
-import math
 import os
 import re
 import shutil
@@ -211,7 +210,9 @@ def test_pdf_without_chromium_exits_2_before_running_anything(tmp_path, monkeypa
 
 def _colour_centre_x(png: Path, kind: str) -> tuple[int, float]:
     """(pixel count, mean x / width) of the patient's skin-coloured pixels
-    ("skin") or of the green-grey floor ("floor") in a screenshot."""
+    ("skin": the mean x of those in the top 15 % of their height, the thighs at
+    the hip, which the frame carries whatever the legs' pose) or of the
+    green-grey floor ("floor") in a screenshot."""
     import matplotlib.image as mpimg
     import numpy as np
 
@@ -221,20 +222,20 @@ def _colour_centre_x(png: Path, kind: str) -> tuple[int, float]:
         mask = (r - b > 0.2) & (r > g) & (g > b) & (r > 0.5)
     else:
         mask = (g - r > 0.03) & (g - b > 0.03)
-    return int(mask.sum()), float(np.nonzero(mask)[1].mean() / rgb.shape[1])
+    rows, cols = np.nonzero(mask)
+    if kind == "skin" and rows.size:
+        cols = cols[rows <= rows.min() + 0.15 * (rows.max() - rows.min())]
+    return int(mask.sum()), float(cols.mean() / rgb.shape[1])
 
 
 def test_the_animation_follows_the_machine_and_shows_the_patient(report_dir, tmp_path):
-    """Two screenshots of animation.html as it plays (Chromium's virtual time), half
-    a crank revolution apart, so that the legs have swapped poses and the drawn
-    leg's pixels sit where they were if the view follows the frame: the patient
-    is drawn, and stays on the screen while the floor moves past (the frame
-    walked about 0.15 m between them)."""
+    """Two screenshots of animation.html as it plays (Chromium's virtual time): the
+    patient's leg is drawn, and its hip stays where it was on the screen while
+    the floor moves past (the frame walked about 0.2 m between them)."""
     binary = chromium()
     page = (report_dir / "animation.html").resolve().as_uri()
     shots = {}
-    half_revolution_ms = round(1000 * math.pi / 4.0)  # at the walk's 4 rad/s
-    budgets_ms = (300, 300 + half_revolution_ms)
+    budgets_ms = (300, 1400)
     for budget_ms in budgets_ms:
         shot = tmp_path / f"animation_{budget_ms}.png"
         run = run_chromium(binary, tmp_path / f"profile-{budget_ms}",
