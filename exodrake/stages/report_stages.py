@@ -6,10 +6,13 @@ stage's own command does) and returns its results in memory, typed.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from exodrake.results.figures import DynamicsFigures, HazardFigures, \
@@ -52,7 +55,8 @@ class StageInSecondProcess:
         self._receive, send = context.Pipe(duplex=False)
         self._process = context.Process(target=_run_stage, daemon=True,
                                         args=(send, to_stderr, stage, args, kwargs))
-        self._process.start()
+        with _interruptions_held():
+            self._process.start()
         send.close()  # the child holds the sending end now
 
     def result(self):
@@ -76,6 +80,33 @@ class StageInSecondProcess:
             self._process.terminate()
         self._process.join()
         self._receive.close()
+
+
+@contextlib.contextmanager
+def _interruptions_held():
+    """SIGINT and SIGTERM wait until the block ends, then act as they would
+    have.  Starting a spawned child writes its start-up data down a pipe after
+    the child exists; an interruption between the two would leave the child
+    reading a closed pipe, and its traceback would land on our stderr."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    arrived = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = {}
+    try:
+        for s in held:
+            previous[s] = signal.signal(s, lambda signum, frame: arrived.append((signum, frame)))
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    for signum, frame in arrived[:1]:
+        handler = previous[signum]
+        if callable(handler):
+            handler(signum, frame)
+        elif handler == signal.SIG_DFL:
+            signal.raise_signal(signum)
 
 
 def _run_stage(send, to_stderr: bool, stage, args, kwargs) -> None:
