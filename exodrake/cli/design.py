@@ -7,7 +7,7 @@ from pathlib import Path
 
 from exodrake.cli.arguments import positive_float, ranged_int
 from exodrake.machine.anthropometry import PATIENT_HEIGHT_RANGE_M
-from exodrake.stages.design import SEED_RANGE, WALK_STEPS_RANGE
+from exodrake.stages.design import DEFAULT_WALK_STEPS, SEED_RANGE, WALK_STEPS_RANGE
 
 
 def add_arguments(parser) -> None:
@@ -25,10 +25,13 @@ def add_arguments(parser) -> None:
         "--seed", type=ranged_int("--seed", *SEED_RANGE), default=1, metavar="N",
         help="seed of the synthesis's start (default 1); the same seed gives the same bytes")
     parser.add_argument(
-        "--walk-steps", type=ranged_int("--walk-steps", *WALK_STEPS_RANGE), default=0,
-        metavar="N", help=f"crank revolutions the comparison walks each geometry, "
-                          f"{WALK_STEPS_RANGE[0]}-{WALK_STEPS_RANGE[1]} (default 0: frame "
-                          "fixed only; each on its own ankle, about 15 s a revolution each)")
+        "--walk-steps", type=ranged_int("--walk-steps", *WALK_STEPS_RANGE),
+        default=DEFAULT_WALK_STEPS, metavar="N",
+        help=f"crank revolutions the finalists (the fit and the reference scaled to the "
+             f"patient) and the reference walk, {WALK_STEPS_RANGE[0]}-{WALK_STEPS_RANGE[1]} "
+             f"(default {DEFAULT_WALK_STEPS}): the walk decides which finalist is adopted "
+             "(about 10 s a revolution each, idle); 0: frame fixed only, the fit adopted by its "
+             "figures")
     parser.add_argument(
         "--out", required=True, type=Path, metavar="DIR",
         help="folder to write (geometry.yaml, targets.json, front.json, comparison/); "
@@ -45,5 +48,13 @@ def run_from_args(args) -> int:
     print(f"exodrake design: {summary['patient_height_m']:g} m patient, {summary['ankle']} "
           f"ankle: targets met {len(judged) - len(missed)} of {len(judged)}"
           + (f" (missed: {', '.join(missed)})" if missed else "")
+          + f"; adopted: {summary['adopted_step']}, by {summary['adopted_by']}"
+          + "".join(f"; walked: {', '.join(_walk_text(r) for r in w['verdict'])}"
+                    for step, w in summary["walks"].items() if step == summary["adopted_step"])
           + f"; wrote {Path(args.out).resolve()}")
     return 0
+
+
+def _walk_text(row: dict) -> str:
+    value = "n/a" if row["value"] is None else f"{row['value'] * 1e3:.1f} mm"
+    return f"{row['figure']} {value} ({'met' if row['met'] else 'missed'})"

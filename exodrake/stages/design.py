@@ -13,6 +13,13 @@ file is written):
   ``front/NN.yaml`` the geometry of row NN;
 - ``comparison/index.md`` and its SVG figures: the design against the
   reference geometry, frame fixed and (``walk_steps`` > 0) walking.
+
+With ``walk_steps`` > 0 (the command's default, 5) the fit and the reference
+scaled to the patient are finalists, and their walks decide which is adopted:
+the fit meets more frame-fixed targets, but the stance knee target binds
+(a straight knee in stance gives too short a stance, and such designs fight or
+slap on the floor), so what walks is adopted and the targets it misses are
+named.
 """
 
 from __future__ import annotations
@@ -28,6 +35,8 @@ logger = logging.getLogger(__name__)
 
 SEED_RANGE = (0, 2 ** 31 - 1)
 WALK_STEPS_RANGE = (0, 5)
+#: The acceptance's walk: 5 revolutions, the paper's 5 steps.
+DEFAULT_WALK_STEPS = 5
 
 
 def validate(patient_height_m, ankle, seed, walk_steps) -> None:
@@ -48,11 +57,16 @@ def validate(patient_height_m, ankle, seed, walk_steps) -> None:
 
 
 def run(*, patient_height_m: float, out_dir: str | Path, ankle: str = "sprung", seed: int = 1,
-        walk_steps: int = 0, line_steps=None, load_weights=None, probes=None) -> dict:
+        walk_steps: int = DEFAULT_WALK_STEPS, line_steps=None, load_weights=None,
+        probes=None) -> dict:
     """The recipe; returns the targets summary (targets.json's content).
-    ``line_steps``, ``load_weights`` and ``probes`` override the synthesis's
-    schedule (:func:`exodrake.synthesis.patient_leg.synthesize`; a shorter one
-    for quick runs)."""
+    ``walk_steps`` > 0: the finalists walk that many revolutions and the walk
+    decides the adoption (:func:`exodrake.synthesis.patient_leg.adopt_by_walking`),
+    the reference walks as many for the comparison page; 0: frame fixed only,
+    the fit adopted by its figures.  ``line_steps``, ``load_weights`` and
+    ``probes`` override the synthesis's schedule
+    (:func:`exodrake.synthesis.patient_leg.synthesize`; a shorter one for quick
+    runs)."""
     from exodrake.machine.geometry import geometry_to_yaml
     from exodrake.synthesis import patient_leg as pl
     from exodrake.synthesis.design_page import comparison_files, geometry_header
@@ -65,6 +79,9 @@ def run(*, patient_height_m: float, out_dir: str | Path, ankle: str = "sprung", 
     kwargs = {k: v for k, v in (("line_steps", line_steps), ("load_weights", load_weights),
                                 ("probes", probes)) if v is not None}
     result = pl.synthesize(patient_height_m, ankle, seed, log=logger.info, **kwargs)
+    if walk_steps > 0:
+        logger.info(f"design: the finalists walk {walk_steps} revolutions each")
+        result = pl.adopt_by_walking(result, walk_steps, log=logger.info)
     adopted = result.adopted
     summary = {
         "patient_height_m": result.stride.patient_height_m, "ankle": ankle, "seed": seed,
@@ -73,13 +90,17 @@ def run(*, patient_height_m: float, out_dir: str | Path, ankle: str = "sprung", 
         "swing_height_asked_m": result.stride.swing_height_m,
         "stride_scaling": "segments 0.245 H (thigh) and 0.246 H (shank), Winter 2009; "
                           "advance 150 mm x H / 1.75 m; swing height 50 mm for every patient",
-        "adopted_step": adopted.step, "missed": adopted.missed,
+        "adopted_step": adopted.step, "adopted_by": result.adopted_by,
+        "missed": adopted.missed,
+        "walks": {step: {"failure": w["failure"], "verdict": w["verdict"],
+                         "walk_steps": walk_steps, "patient_mass_kg": pl.WALK_PATIENT_MASS_KG}
+                  for step, w in result.walks.items()},
         "targets": adopted.targets,
         "figures": {k: v for k, v in adopted.figures.items() if isinstance(v, (int, float, str))},
     }
     front = {"rows": [{"file": f"front/{i:02d}.yaml", **row}
                       for i, row in enumerate(pl.front_table(result))],
-             "adopted_step": adopted.step}
+             "adopted_step": adopted.step, "adopted_by": result.adopted_by}
     # Stage 2: the comparison with the reference (frame fixed, and the walk if asked).
     with atomic_output_dir(out_dir) as tmp:
         (tmp / "geometry.yaml").write_text(

@@ -18,7 +18,7 @@ from exodrake.dynamics import newton_euler as ne
 from exodrake.machine import topology
 from exodrake.machine.anthropometry import PatientConfig
 from exodrake.machine.gait import gait_metrics, stance_indices
-from exodrake.machine.geometry import load_geometry
+from exodrake.machine.geometry import LegGeometry, load_geometry
 from exodrake.machine.kinematics import crank_samples, solve_leg
 from exodrake.reporting.plots import new_figure
 
@@ -43,14 +43,15 @@ def frame_fixed(path: Path, patient: PatientConfig = PATIENT) -> dict:
                              for j, F in free.joint_force_W_N.items()}}
 
 
-def walk(path: Path, steps: int, patient: PatientConfig = PATIENT) -> dict:
-    """The walk's result and summary, or (None, None, the reason) if it diverges."""
+def walk(path, steps: int, patient: PatientConfig = PATIENT) -> dict:
+    """The walk of the geometry file ``path`` (or a :class:`LegGeometry`): its
+    result and summary, or (None, None, the reason) if it diverges."""
     from exodrake.stages.walk import make_config
     from exodrake.walking.metrics import walk_summary
     from exodrake.walking.config import WalkDiverged
     from exodrake.walking.simulation import simulate_walk
 
-    g = load_geometry(path)
+    g = path if isinstance(path, LegGeometry) else load_geometry(path)
     kin = gait_metrics(solve_leg(g, crank_samples(360)))
     config = make_config(patient, steps=steps)
     try:

@@ -10,17 +10,27 @@ from pathlib import Path
 from exodrake.machine.anthropometry import PatientConfig
 from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, load_geometry
 from exodrake.machine.gait import targets_text
-from exodrake.synthesis.patient_leg import FRONT_FIGURES, SynthesisResult, design_figures, judged
+from exodrake.synthesis.patient_leg import (FRONT_FIGURES, WALK_PATIENT_MASS_KG, SynthesisResult,
+                                            design_figures, judged)
 
 
 def geometry_header(result: SynthesisResult) -> str:
     """The header of geometry.yaml: how it was made and what it achieves."""
     s, a = result.stride, result.adopted
     f = a.figures
+    walked = result.walks.get(a.step)
+    walk_line = ("Adopted by the frame-fixed figures: the finalists were not walked."
+                 if walked is None else
+                 f"Adopted by {result.adopted_by} ({WALK_PATIENT_MASS_KG:g} kg): "
+                 + ("it did not walk" if walked["failure"] else "; ".join(
+                     f"{r['figure']} {_walk_value(r)} ({r['target']}: "
+                     f"{'met' if r['met'] else 'missed'})" for r in walked["verdict"])) + ".")
     return "\n".join([
         f"Leg geometry of exodrake fitted by `exodrake design --patient-height "
-        f"{s.patient_height_m:g} --ankle {result.ankle} --seed {result.seed}`",
+        f"{s.patient_height_m:g} --ankle {result.ankle} --seed {result.seed} --walk-steps "
+        f"{result.walk_steps}`",
         f"(exodrake.synthesis.patient_leg; design step: {a.step}).",
+        walk_line,
         "World frame W: origin at crank pivot A, x forward, z up; lengths in metres.",
         f"Patient {s.patient_height_m:g} m: thigh {s.thigh_m:.4f} m, shank {s.shank_m:.4f} m "
         f"(Winter 2009: 0.245 H, 0.246 H); advance asked {s.advance_per_half_rev_m * 1e3:.1f} mm "
@@ -33,6 +43,27 @@ def geometry_header(result: SynthesisResult) -> str:
         f"({f['stance_load_peak_pin']}), crank torque "
         f"{f['stance_load_peak_crank_torque_Nm']:.2f} N m.",
         "Targets missed: " + (", ".join(a.missed) or "none") + "."])
+
+
+def _walk_value(r: dict) -> str:
+    return "n/a" if r["value"] is None else f"{r['value'] * 1e3:.1f} mm"
+
+
+def _finalist_rows(result: SynthesisResult) -> list[str]:
+    head = ["finalist", *(r["figure"] for r in next(iter(result.walks.values()))["verdict"]),
+            "frame-fixed targets missed"]
+    lines = [_row(head), _row(["---"] * len(head))]
+    for c in result.front:
+        w = result.walks.get(c.step)
+        if w is None:
+            continue
+        cells = [c.step + (" (adopted)" if c is result.adopted else "")]
+        cells += [f"{_walk_value(r)} ({r['target']}: {'met' if r['met'] else '**missed**'})"
+                  for r in w["verdict"]]
+        lines.append(_row(cells + [", ".join(c.missed) or "none"]))
+    lines += [""] + [f"{step}: did not walk ({w['failure']})." for step, w in
+                     result.walks.items() if w["failure"] is not None]
+    return lines
 
 
 def _row(cells) -> str:
@@ -97,8 +128,9 @@ def comparison_files(geometry_path: Path, result: SynthesisResult, folder: Path,
         geometry_path, patient)
     walks = None
     if walk_steps > 0:
-        walks = [cmp.walk(p, walk_steps, patient) for p in (REFERENCE_GEOMETRY_FILE,
-                                                            geometry_path)]
+        design_walk = result.walks.get(result.adopted.step) or cmp.walk(
+            geometry_path, walk_steps, patient)
+        walks = [cmp.walk(REFERENCE_GEOMETRY_FILE, walk_steps, patient), design_walk]
     for name, fig in cmp.figures(ref, new, walks, "design", "reference").items():
         save_figure(fig, folder / name)
     ref_f = design_figures(load_geometry(REFERENCE_GEOMETRY_FILE), result.stride, result.ankle)
@@ -130,6 +162,12 @@ def comparison_files(geometry_path: Path, result: SynthesisResult, folder: Path,
               "## The front", "",
               "Every design the synthesis made, in order; the adopted one is marked.", "",
               *_front_rows(result)]
+    if result.walks:
+        lines += ["", f"## The finalists' walks ({result.walk_steps} revolutions, "
+                  f"{WALK_PATIENT_MASS_KG:g} kg at the patient's height)", "",
+                  "The fit and the reference scaled to the patient, walked; the one that "
+                  "misses the fewest of these is adopted, then the fewest frame-fixed "
+                  "targets.", "", *_finalist_rows(result)]
     if walks is not None:
         lines += ["", f"## Walking ({walk_steps} steps, 75 kg, the walk's defaults, each "
                   "geometry on its own ankle)", "",

@@ -32,17 +32,19 @@ give it at one speed.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import numpy as np
 
 from exodrake.machine.gait import (frame_fixed_figures, gait_metrics, judge_targets,
                                    stance_indices, targets_for_advance)
-from exodrake.machine.geometry import (REPO_ROOT, Ankle, LegGeometry,
-                                       load_geometry, validate_geometry)
+from exodrake.machine.geometry import (REFERENCE_GEOMETRY_FILE, REPO_ROOT, Ankle,
+                                       LegGeometry, load_geometry, validate_geometry)
 from exodrake.machine.kinematics import AssemblyError, crank_samples, solve_leg
 from exodrake.synthesis import polish as po
-from exodrake.synthesis.stride import Stride, knee_maxima, patient_stride
+from exodrake.synthesis.stride import (DESIGN_PATIENT_HEIGHT_M, Stride, knee_maxima,
+                                      patient_stride)
 
 ANKLE_KINDS = ("sprung", "rigid")
 #: Where every fit starts: v1, whose knee is near straight in stance (the
@@ -76,6 +78,19 @@ STEP_LOAD_WEIGHT = 0.3  # the probes' [-]
 #: The margin from opening asked of every dyad when a polish's dyad opened
 #: between its samples [m]: wider than a sample's travel (3 deg of a 20 mm crank).
 DYAD_MARGIN_M = 0.002
+#: The finalist beside the fit: the reference geometry, geometrically scaled to
+#: the patient (:func:`similar_reference`).  It walks the paper's stride at
+#: 1.75 m, and a similar linkage's frame-fixed foot path scales with it, so its
+#: walk's advance does too.
+SIMILAR_GEOMETRY_FILE = REFERENCE_GEOMETRY_FILE
+#: The finalists' walks: the patient's height at 75 kg, the walk's defaults.
+WALK_PATIENT_MASS_KG = 75.0
+#: What "walks" means for a fitted device: the default geometry's acceptance
+#: figures, the distance against the patient's scaled stride (2 x the advance
+#: asked per revolution) [-, m, m].
+WALK_DISTANCE_TOLERANCE = 0.03
+WALK_SLIP_LIMIT_M = 0.005
+WALK_FRAME_HEIGHT_RANGE_LIMIT_M = 0.003
 #: The ankle's stops the figures judge when the geometry has no sprung ankle
 #: (a rigid geometry measured as if sprung) [rad]: the sprung ankle's defaults.
 DEFAULT_ANKLE_STOPS_RAD = (Ankle().lower_stop_rad, Ankle().upper_stop_rad)
@@ -84,8 +99,14 @@ DEFAULT_ANKLE_STOPS_RAD = (Ankle().lower_stop_rad, Ankle().upper_stop_rad)
 def scaled_reference(stride: Stride) -> LegGeometry:
     """v1 (:data:`START_GEOMETRY_FILE`) with every length and point times the
     stride's scale."""
-    g = load_geometry(START_GEOMETRY_FILE)
-    k = stride.scale
+    return scaled(load_geometry(START_GEOMETRY_FILE), stride.scale)
+
+
+def scaled(g: LegGeometry, k: float) -> LegGeometry:
+    """``g`` with every pivot, length and joint point times ``k`` (a geometrically
+    similar linkage: its frame-fixed foot path is ``g``'s times ``k``, at the same
+    crank angles); the profile, masses' scales, leg spacing and ankle unchanged."""
+    g = copy.deepcopy(g)
     for p in (g.pivots.E, g.pivots.F):
         p.x_m, p.z_m = p.x_m * k, p.z_m * k
     for f in dataclasses.fields(g.lengths):
@@ -209,6 +230,85 @@ class SynthesisResult:
     seed: int
     adopted: Candidate
     front: list[Candidate]
+    #: The finalists' walks (:func:`adopt_by_walking`), by step; empty when the
+    #: adoption was frame fixed only.
+    walks: dict = dataclasses.field(default_factory=dict)
+    #: What decided the adoption, and the finalists' walk length [revolutions].
+    adopted_by: str = "the frame-fixed figures (no walk)"
+    walk_steps: int = 0
+
+
+def similar_reference(stride: Stride, ankle: str) -> Candidate:
+    """The reference geometry (:data:`SIMILAR_GEOMETRY_FILE`) scaled by the
+    patient's height over the design patient's, on the asked ankle (its default
+    spring and stops, as every fitted row), judged like a row of the fit."""
+    g = scaled(load_geometry(SIMILAR_GEOMETRY_FILE), stride.scale)
+    g.ankle = Ankle(kind=ankle)
+    g = validate_geometry(g)
+    samples = crank_samples(FIGURE_SAMPLES)
+    idx = stance_indices(solve_leg(g, samples).p_AoP_W["M"][:, 1])
+    x = po.vector_from_geometry(g, float(samples[idx[0]]))
+    f = design_figures(g, stride, ankle, [])  # not polished: no variable at a bound
+    return Candidate(f"the reference scaled by H / {DESIGN_PATIENT_HEIGHT_M:g} m", x, g, f,
+                     judged(f, stride))
+
+
+def walk_verdict(summary: dict | None, stride: Stride, steps: int) -> list[dict]:
+    """The walk judged as a fitted device's (the module's ``WALK_*`` limits):
+    rows of (figure, value, target, met); a walk that diverged meets none."""
+    asked_m = 2 * steps * stride.advance_per_half_rev_m
+    rows = [("distance_m", f"{asked_m * 1e3:.0f} mm +- {WALK_DISTANCE_TOLERANCE:.0%}",
+             lambda s: s["distance_m"],
+             lambda v: abs(v - asked_m) <= WALK_DISTANCE_TOLERANCE * asked_m),
+            ("slip_distance_m", f"<= {WALK_SLIP_LIMIT_M * 1e3:g} mm each leg",
+             lambda s: max(s["slip_distance_m"].values()), lambda v: v <= WALK_SLIP_LIMIT_M),
+            ("frame_height_range_after_first_step_m",
+             f"<= {WALK_FRAME_HEIGHT_RANGE_LIMIT_M * 1e3:g} mm",
+             lambda s: s["frame_height_range_after_first_step_m"],
+             lambda v: v <= WALK_FRAME_HEIGHT_RANGE_LIMIT_M)]
+    out = []
+    for figure, target, value, ok in rows:
+        v = float(value(summary)) if summary is not None else None
+        out.append({"figure": figure, "value": v, "target": target,
+                    "met": bool(v is not None and np.isfinite(v) and ok(v))})
+    return out
+
+
+def adopt_by_walking(result: SynthesisResult, steps: int, log=lambda s: None
+                     ) -> SynthesisResult:
+    """Walk the finalists (the frame-fixed choice and :func:`similar_reference`)
+    ``steps`` revolutions each (:data:`WALK_PATIENT_MASS_KG` at the patient's
+    height, the walk's defaults) and adopt the one that misses the fewest of
+    :func:`walk_verdict`'s figures, then the fewest frame-fixed targets, then
+    the least stance-load pin force.  The walk ranks first because the
+    frame-fixed figures do not predict it: a fit that meets them can fight or
+    slap on the floor."""
+    from exodrake.machine.anthropometry import PatientConfig
+    from exodrake.synthesis.comparison import walk
+
+    patient = PatientConfig(WALK_PATIENT_MASS_KG, result.stride.patient_height_m)
+    similar = similar_reference(result.stride, result.ankle)
+    finalists = [result.adopted, similar]
+    log(_progress("finalist " + similar.step, similar))
+    walks = {}
+    for i, c in enumerate(finalists):
+        log(f"walk {i + 1} of {len(finalists)}: {c.step}, {steps} revolutions")
+        w = walk(c.geometry, steps, patient)
+        verdict = walk_verdict(w["summary"], result.stride, steps)
+        walks[c.step] = {**w, "verdict": verdict}
+        log(f"walk {i + 1} of {len(finalists)}: "
+            + (f"did not walk ({w['failure']})" if w["failure"] else ", ".join(
+                f"{r['figure']} {r['value']:.4g} ({'met' if r['met'] else 'missed'})"
+                for r in verdict)))
+
+    def rank(c):
+        missed_walk = sum(not r["met"] for r in walks[c.step]["verdict"])
+        return (missed_walk, len(c.missed), c.figures["stance_load_peak_pin_force_N"])
+
+    adopted = min(finalists, key=rank)
+    return dataclasses.replace(result, adopted=adopted, front=result.front + [similar],
+                               walks=walks, walk_steps=steps,
+                               adopted_by=f"the finalists' {steps}-revolution walks")
 
 
 def synthesize(patient_height_m: float, ankle: str = "sprung", seed: int = 1,

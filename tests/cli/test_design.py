@@ -19,7 +19,8 @@ from exodrake.synthesis.stride import patient_stride
 
 pytest.importorskip("scipy")
 
-QUICK = dict(line_steps=((po.Ask(150.0), 15, 0.0),), load_weights=(), probes=())
+#: A reduced schedule, frame fixed only (the finalists' walks have their own tests).
+QUICK = dict(line_steps=((po.Ask(150.0), 15, 0.0),), load_weights=(), probes=(), walk_steps=0)
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -67,7 +68,8 @@ def test_a_reduced_run_writes_its_files_whose_figures_the_geometry_gives_again(t
     assert written["targets"][0]["target"] == "144.0 mm +- 3 %"
     header = (tmp_path / "a" / "geometry.yaml").read_text().splitlines()
     assert header[0].startswith("# Leg geometry of exodrake fitted by `exodrake design "
-                                "--patient-height 1.68 --ankle sprung --seed 4`")
+                                "--patient-height 1.68 --ankle sprung --seed 4 --walk-steps 0`")
+    assert written["adopted_by"] == "the frame-fixed figures (no walk)" and not written["walks"]
     assert np.isfinite(written["figures"]["stance_load_peak_pin_force_N"])
 
 
@@ -83,11 +85,55 @@ HELD = ("stance_advance_per_half_rev_m", "ground_stance_speed_variation", "step_
 
 @pytest.mark.slow
 @pytest.mark.parametrize("height_m", [1.55, 1.90])
-def test_a_short_and_a_tall_patients_designs_meet_the_frame_fixed_targets(height_m):
+def test_a_short_and_a_tall_patients_fits_meet_the_frame_fixed_targets_and_what_walks_is_adopted(
+        height_m):
     result = pl.synthesize(height_m, "sprung", 1)
     met = {r["figure"]: r["met"] for r in result.adopted.targets}
     assert [f for f in HELD if met[f] is not True] == []
     assert result.adopted.figures["ground_stance_angle_deg"] >= 120.0
+    # The fit's straight stance knee fights on the floor; the reference scaled to the
+    # patient walks its scaled stride (10 x the advance asked) within 3 %, and is adopted.
+    walked = pl.adopt_by_walking(result, 5)
+    assert walked.adopted.step.startswith("the reference scaled")
+    summary = walked.walks[walked.adopted.step]["summary"]
+    asked_m = 10 * result.stride.advance_per_half_rev_m
+    assert summary["distance_m"] == pytest.approx(asked_m, rel=0.03)
+    assert max(summary["slip_distance_m"].values()) <= 0.010
+    assert summary["max_loop_gap_m"] < 1e-5
+
+
+def test_the_reference_scaled_to_a_patient_has_its_foot_path_scaled(tmp_path):
+    from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE
+    from exodrake.machine.kinematics import crank_samples, solve_leg
+
+    phi = crank_samples(90)
+    k = 1.55 / 1.75
+    before = solve_leg(load_geometry(REFERENCE_GEOMETRY_FILE), phi).p_AoP_W
+    after = solve_leg(pl.similar_reference(patient_stride(1.55), "rigid").geometry, phi).p_AoP_W
+    for point in ("B", "C", "F", "L", "M"):
+        assert np.abs(after[point] - k * before[point]).max() < 1e-9, point
+
+
+def test_the_finalists_walks_decide_and_are_what_is_written(tmp_path):
+    # One revolution each: the fit of a reduced schedule and the reference scaled to
+    # a 1.55 m patient; every verdict is the walk's own figure against its limit.
+    summary = design.run(patient_height_m=1.55, ankle="rigid", seed=1, out_dir=tmp_path / "w",
+                         **{**QUICK, "walk_steps": 1})
+    assert summary["adopted_by"] == "the finalists' 1-revolution walks"
+    assert set(summary["walks"]) == {"1: line 150 deg", "the reference scaled by H / 1.75 m"}
+    missed = {step: sum(not r["met"] for r in w["verdict"])
+              for step, w in summary["walks"].items()}
+    assert missed[summary["adopted_step"]] == min(missed.values())
+    for w in summary["walks"].values():
+        distance = next(r for r in w["verdict"] if r["figure"] == "distance_m")
+        assert distance["target"] == f"{2 * 0.150 * 1.55 / 1.75 * 1e3:.0f} mm +- 3%"
+        if distance["value"] is not None:
+            assert distance["met"] == (abs(distance["value"] - 0.300 * 1.55 / 1.75)
+                                       <= 0.03 * 0.300 * 1.55 / 1.75)
+    page = (tmp_path / "w" / "comparison" / "index.md").read_text()
+    assert "## The finalists' walks (1 revolutions" in page and "(adopted)" in page
+    header = (tmp_path / "w" / "geometry.yaml").read_text()
+    assert "# Adopted by the finalists' 1-revolution walks (75 kg)" in header
 
 
 def test_a_rigid_ankles_design_is_judged_on_the_soles_lowest_point(tmp_path):
