@@ -116,6 +116,26 @@ def test_the_start_is_no_load_event(v1_walk):
     assert torque_Nm[first].max() < 0.5 * torque_Nm.max()
 
 
+def _start_torque_Nm(leg, time_step_s, closure="ball"):
+    """The largest shaft torque over the first 3 ms of a walk [N m]."""
+    r = simulate_walk(leg, make_config(PatientConfig(75.0, 1.75), duration_s=0.003,
+                                       time_step_s=time_step_s, closure=closure))
+    loads = r.joint_loads
+    return float(np.abs(loads.step_crank_torque_Nm[loads.step_time_s <= 0.003]).max())
+
+
+def test_the_references_start_transient_is_the_closures_settling(leg):
+    """v7's start swings the shaft torque (9.7 N m at 2.5 ms, README's known
+    limitations): the ball closures settling from their zero-gap initial state
+    over a number of time steps, a numerical transient, so a smaller step
+    lowers it (measured 9.66 / 7.4 N m at 0.25 / 0.125 ms) and closures that
+    are force elements (bushings) have none (0.23 N m)."""
+    coarse = _start_torque_Nm(leg, DEFAULT_TIME_STEP_S)
+    fine = _start_torque_Nm(leg, DEFAULT_TIME_STEP_S / 2)
+    assert coarse > 8.0 and fine < 0.85 * coarse
+    assert _start_torque_Nm(leg, DEFAULT_TIME_STEP_S, closure="bushing") < 1.0
+
+
 def test_work_energy_budget_closes(walk):
     budget = energy_budget(walk)
     assert budget.contact_work_J <= 0.0  # the soles dissipate
