@@ -90,13 +90,14 @@ def walking_predictors(kin: LegKinematics, band_m: float = DOUBLE_SUPPORT_BAND_M
     lp = lowest_points(kin)
     n = lp.z_m.size
     advance = float(np.sum(lp.envelope_speed_m_rad) * 2 * math.pi / n)
-    mismatch = fight_weights(lp, band_m) * (lp.speed_m_rad - lp.speed_other_m_rad)
+    weights = fight_weights(lp, band_m)
+    mismatch = weights * (lp.speed_m_rad - lp.speed_other_m_rad)
     both = mismatch != 0.0
     mean_speed = advance / (2 * math.pi)
     return {
         "advance_per_revolution_m": advance,
         "frame_height_range_m": float(np.ptp(lp.envelope_z_m)),
-        "double_support_fraction": float(np.mean(fight_weights(lp, band_m) > 0.0)),
+        "double_support_fraction": float(np.mean(weights > 0.0)),
         "double_support_speed_mismatch_rms": float(np.sqrt(np.mean(mismatch[both] ** 2))
                                                     / mean_speed) if both.any() else 0.0,
         "double_support_speed_mismatch_max": float(np.max(np.abs(mismatch)) / mean_speed),
