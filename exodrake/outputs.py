@@ -35,6 +35,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import socket
 import tempfile
 from pathlib import Path
@@ -65,6 +66,15 @@ class OutputFolderError(UsageError):
 class Terminated(BaseException):
     """Raised by the command line's SIGTERM handler, so that a terminated run
     cleans up exactly like an interrupted one (exit status 143)."""
+
+
+class Termination:
+    """Whether SIGTERM arrived (set by the command line's handler).  The handler
+    raises :class:`Terminated`, but a signal handled inside a Python callback
+    that Drake's C++ calls (a log sink) can be swallowed there, or reach us
+    re-raised as another exception (pybind11 chains it), so this flag decides:
+    :func:`atomic_output_dir` checks it before it renames."""
+    requested = False
 
 
 @contextlib.contextmanager
@@ -245,6 +255,8 @@ def atomic_output_dir(out_dir: str | Path, *, overwrite: bool | None = None):
                                 f"{_cause(e)}") from None
     try:
         yield tmp
+        if Termination.requested:
+            raise Terminated(signal.SIGTERM)
         (tmp / PARTIAL_MARKER).unlink()
         write_manifest(tmp)
         check_output_dir(out_dir, overwrite=overwrite)  # nothing of the user's came in

@@ -286,3 +286,16 @@ def test_a_live_runs_partial_folder_is_kept(tmp_path):
                                                    "host": os.uname().nodename}))
     assert remove_stale_partials(tmp_path) == [dead]
     assert live.is_dir() and not dead.exists()
+
+
+def test_a_termination_swallowed_on_the_way_still_writes_nothing(tmp_path, monkeypatch):
+    # A SIGTERM handled inside a callback Drake's C++ calls (a log sink) can lose
+    # its exception there; the flag the handler set still stops the rename.
+    from exodrake.outputs import Terminated, Termination, atomic_output_dir
+
+    monkeypatch.setattr(Termination, "requested", False)
+    with pytest.raises(Terminated):
+        with atomic_output_dir(tmp_path / "out") as tmp:
+            (tmp / "summary.json").write_text("{}")
+            Termination.requested = True  # as the handler sets it; its exception lost
+    assert list(tmp_path.iterdir()) == []

@@ -19,7 +19,8 @@ import threading
 
 from exodrake.machine.geometry import GeometryError
 from exodrake.machine.kinematics import AssemblyError
-from exodrake.outputs import Terminated, UsageError, check_output_dir, overwrite_allowed
+from exodrake.outputs import (Terminated, Termination, UsageError, check_output_dir,
+                              overwrite_allowed)
 from exodrake.reporting.progress import drake_log_to, progress_to
 
 #: subcommand -> (module in exodrake.cli, one-line help)
@@ -96,15 +97,8 @@ def _has_option(parser: argparse.ArgumentParser, option: str) -> bool:
     return option in parser._option_string_actions
 
 
-class _Termination:
-    """Whether SIGTERM arrived.  The handler raises :class:`Terminated`, but a
-    signal that lands inside Drake's C++ (an import, a step) can reach us
-    re-raised as another exception (pybind11 chains it), so the flag decides."""
-    requested = False
-
-
 def _raise_terminated(signum, frame):
-    _Termination.requested = True
+    Termination.requested = True
     raise Terminated(signum)
 
 
@@ -115,7 +109,7 @@ def _sigterm_as_interrupt():
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    _Termination.requested = False
+    Termination.requested = False
     previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         yield
@@ -146,7 +140,7 @@ def main(argv=None) -> int:
         print(f"exodrake {args.command}: interrupted; nothing was written", file=sys.stderr)
         return 130
     except BaseException:
-        if not _Termination.requested:
+        if not Termination.requested:
             raise
         print(f"exodrake {args.command}: terminated; nothing was written", file=sys.stderr)
         return 143
