@@ -11,8 +11,9 @@ relation, the hydroelastic mapping and the simulated static sink.
 from __future__ import annotations
 
 import dataclasses
+import math
 
-from exodrake.machine.mass_properties import SOLE_THICKNESS_M
+from exodrake.machine.mass_properties import SOLE_LENGTH_M, SOLE_THICKNESS_M, SOLE_WIDTH_M
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,6 +60,20 @@ def hunt_crossley_dissipation_s_m(restitution: float, impact_speed_m_s: float) -
     return 3.0 * (1.0 - float(restitution)) / (2.0 * float(impact_speed_m_s))
 
 
+def relaxation_time_s(restitution: float, stiffness_N_m: float, mass_kg: float) -> float:
+    """SAP's linear (Kelvin-Voigt) dissipation c = tau k that gives a mass m on
+    a spring k the coefficient of restitution e: a linear damped oscillator
+    leaves the spring after half a damped period with
+    e = exp(-zeta pi / sqrt(1 - zeta^2)), so
+    zeta = -ln e / sqrt(pi^2 + ln^2 e) and tau = c / k = 2 zeta / omega_n,
+    omega_n = sqrt(k / m)  (S4) [s]."""
+    e = float(restitution)
+    if not 0.0 < e < 1.0:
+        raise ValueError(f"restitution {e!r}: allowed is (0, 1)")
+    zeta = -math.log(e) / math.sqrt(math.pi ** 2 + math.log(e) ** 2)
+    return 2.0 * zeta / math.sqrt(float(stiffness_N_m) / float(mass_kg))
+
+
 #: The sole's material and its shape: the inputs the contact constants derive from.
 SOLE_MATERIAL = {
     "shore_a_hardness": SoleContactValue(
@@ -77,11 +92,17 @@ SOLE_MATERIAL = {
     "impact_speed_m_s": SoleContactValue(
         0.3, "m/s", "the foot's landing speed in this machine, 0.1-0.3 m/s (measured "
         "in walks): the upper end"),
+    "stance_mass_kg": SoleContactValue(
+        85.0, "kg", "the mass the stance sole's normal mode carries: the 75 kg design "
+        "patient and the machine (84.3 kg in the reference geometry's walk; the harness "
+        "is a constant force, so it carries none of the mode's mass)"),
 }
 
 _E_SOLE_PA = gent_youngs_modulus_Pa(SOLE_MATERIAL["shore_a_hardness"].value)
 _E_H_PA = hydroelastic_modulus_Pa(_E_SOLE_PA, SOLE_MATERIAL["pad_thickness_m"].value,
                                   SOLE_THICKNESS_M)
+#: The sole's normal stiffness flat on the floor, k = E_h A / (h / 2) [N/m].
+SOLE_NORMAL_STIFFNESS_N_M = _E_H_PA * SOLE_LENGTH_M * SOLE_WIDTH_M / (0.5 * SOLE_THICKNESS_M)
 
 #: The one table of sole contact constants, each with where it comes from; the
 #: modulus and the dissipation are derived from SOLE_MATERIAL (equations S1-S3).
@@ -103,11 +124,14 @@ SOLE_CONTACT = {
         "Hunt-Crossley d = 3 (1 - e) / (2 v) [2] (S3) from SOLE_MATERIAL's restitution "
         "and landing speed. Used by the 'lagged' and 'similar' approximations."),
     "relaxation_time_s": SoleContactValue(
-        0.01, "s",
-        "SAP's linear (Kelvin-Voigt) dissipation c = tau k; tau = 10 ms damps the "
-        "sole's normal mode (k = E_h A / (h/2) = 4.2e6 N/m under ~85 kg, period "
-        "28 ms) at about a quarter of critical. Used by the 'sap' approximation "
-        "only (not the default)."),
+        relaxation_time_s(SOLE_MATERIAL["restitution"].value, SOLE_NORMAL_STIFFNESS_N_M,
+                          SOLE_MATERIAL["stance_mass_kg"].value), "s",
+        "SAP's linear (Kelvin-Voigt) dissipation c = tau k (S4): the tau that gives the "
+        "sole's normal mode (k = E_h A / (h/2) = "
+        f"{SOLE_NORMAL_STIFFNESS_N_M:.3g} N/m under SOLE_MATERIAL's stance mass) the "
+        "restitution the Hunt-Crossley value is derived from, so that the 'sap' "
+        "approximation models the same sole. Used by the 'sap' approximation only "
+        "(not the default)."),
     "mu_static": SoleContactValue(1.0, "-", "rubber on dry concrete, static [3]"),
     "mu_dynamic": SoleContactValue(0.8, "-", "rubber on dry concrete, kinetic [3]"),
     "mu_range_low": SoleContactValue(

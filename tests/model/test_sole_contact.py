@@ -12,9 +12,10 @@ import pytest
 from exodrake.machine.anthropometry import PatientConfig
 from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, load_geometry
 from exodrake.machine.mass_properties import SOLE_LENGTH_M, SOLE_THICKNESS_M, SOLE_WIDTH_M
-from exodrake.model.sole_contact import (SOLE_CONTACT, SOLE_MATERIAL, gent_youngs_modulus_Pa,
+from exodrake.model.sole_contact import (SOLE_CONTACT, SOLE_MATERIAL, SOLE_NORMAL_STIFFNESS_N_M,
+                                         gent_youngs_modulus_Pa,
                                          hunt_crossley_dissipation_s_m,
-                                         hydroelastic_modulus_Pa)
+                                         hydroelastic_modulus_Pa, relaxation_time_s)
 from exodrake.stages.walk import make_config
 from exodrake.walking.simulation import simulate_walk
 
@@ -46,6 +47,35 @@ def test_the_table_is_derived_from_the_material():
     assert lo <= SOLE_CONTACT["mu_dynamic"].value <= SOLE_CONTACT["mu_static"].value <= hi
     for entry in list(SOLE_CONTACT.values()) + list(SOLE_MATERIAL.values()):
         assert entry.source and entry.unit
+
+
+def test_the_relaxation_time_gives_the_soles_restitution():
+    # A mass on the sole's spring and SAP's linear damper c = tau k, dropped at
+    # 0.3 m/s and integrated (RK4, 1 us) until it is back at the surface: it
+    # leaves with the restitution the Hunt-Crossley value is derived from.
+    k, m = SOLE_NORMAL_STIFFNESS_N_M, SOLE_MATERIAL["stance_mass_kg"].value
+    assert k == pytest.approx(SOLE_CONTACT["hydroelastic_modulus_Pa"].value * SOLE_LENGTH_M
+                              * SOLE_WIDTH_M / (SOLE_THICKNESS_M / 2), rel=1e-15)
+    tau = SOLE_CONTACT["relaxation_time_s"].value
+    assert tau == relaxation_time_s(SOLE_MATERIAL["restitution"].value, k, m)
+    c, h = tau * k, 1e-6
+
+    def f(y):
+        return np.array([y[1], -(k * y[0] + c * y[1]) / m])
+
+    y = np.array([0.0, -0.3])
+    while True:
+        a = f(y)
+        b = f(y + h / 2 * a)
+        d = f(y + h / 2 * b)
+        e = f(y + h * d)
+        nxt = y + h / 6 * (a + 2 * b + 2 * d + e)
+        if nxt[0] >= 0.0 > y[0]:
+            break
+        y = nxt
+    assert nxt[1] / 0.3 == pytest.approx(SOLE_MATERIAL["restitution"].value, abs=2e-3)
+    with pytest.raises(ValueError, match="restitution"):
+        relaxation_time_s(1.0, k, m)
 
 
 def test_static_sink_under_the_weight_matches_E_A_over_h():
