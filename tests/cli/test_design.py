@@ -93,7 +93,7 @@ def test_a_short_and_a_tall_patients_fits_miss_the_stance_and_what_walks_is_adop
     # The fit's straight stance knee fights on the floor; the reference scaled to the
     # patient walks its scaled stride (10 x the advance asked) within 3 %, and is adopted.
     walked = pl.adopt_by_walking(result, 5)
-    assert walked.walks[result.adopted.step]["failure"] is not None
+    assert not all(r["met"] for r in walked.walks[result.adopted.step]["verdict"])
     assert walked.adopted.step.startswith("the reference scaled")
     summary = walked.walks[walked.adopted.step]["summary"]
     asked_m = 10 * result.stride.advance_per_half_rev_m
