@@ -28,7 +28,8 @@ def add_arguments(parser) -> None:
         "--walk-steps", type=ranged_int("--walk-steps", *WALK_STEPS_RANGE),
         default=DEFAULT_WALK_STEPS, metavar="N",
         help=f"crank revolutions the finalists (the fit and the reference scaled to the "
-             f"patient) and the reference walk, {WALK_STEPS_RANGE[0]}-{WALK_STEPS_RANGE[1]} "
+             f"patient, on a sprung ankle also with a softer spring) and the reference walk, "
+             f"{WALK_STEPS_RANGE[0]}-{WALK_STEPS_RANGE[1]} "
              f"(default {DEFAULT_WALK_STEPS}): the walk decides which finalist is adopted "
              "(about 10 s a revolution each, idle); 0: frame fixed only, the fit adopted by its "
              "figures")

@@ -15,7 +15,8 @@ file is written):
   reference geometry, frame fixed and (``walk_steps`` > 0) walking.
 
 With ``walk_steps`` > 0 (the command's default, 5) the fit and the reference
-scaled to the patient are finalists, and their walks decide which is adopted:
+scaled to the patient (on a sprung ankle also with a softer spring) are
+finalists, and their walks decide which is adopted:
 the fit meets more frame-fixed targets, but the stance knee target binds
 (a straight knee in stance gives too short a stance, and such designs fight or
 slap on the floor), so what walks is adopted and the targets it misses are

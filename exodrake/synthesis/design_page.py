@@ -165,7 +165,8 @@ def comparison_files(geometry_path: Path, result: SynthesisResult, folder: Path,
     if result.walks:
         lines += ["", f"## The finalists' walks ({result.walk_steps} revolutions, "
                   f"{WALK_PATIENT_MASS_KG:g} kg at the patient's height)", "",
-                  "The fit and the reference scaled to the patient, walked; the one that "
+                  "The fit and the reference scaled to the patient (on a sprung ankle also "
+                  "with a softer spring), walked; the one that "
                   "misses the fewest of these is adopted, then the fewest frame-fixed "
                   "targets.", "", *_finalist_rows(result)]
     if walks is not None:

@@ -19,6 +19,13 @@ limits, one process):
    polish is a row of the front; the design adopted is the one of least
    largest pin force among the best step and those meeting every target it
    met with a stance at most 2 deg shorter.
+5. The walk (:func:`adopt_by_walking`, ``exodrake design``'s default): that
+   design and the reference scaled to the patient (:func:`similar_reference`;
+   on a sprung ankle also with a softer spring) walk, and the one that walks
+   (:func:`walk_verdict`) is adopted.  The fit's straight stance knee gives a
+   short stance whose soles fight and slap: at 1.55, 1.75 and 1.90 m it does
+   not walk (it diverges within 0.07 s of the start), so the scaled reference
+   is adopted, with the targets it misses (its crouch).
 
 What binds: the stance.  From v1 the polish keeps the knee straight
 through the stance, so M swings on an arc of the leg's length about the hip and
@@ -34,6 +41,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 
 import numpy as np
 
@@ -91,6 +99,11 @@ WALK_PATIENT_MASS_KG = 75.0
 WALK_DISTANCE_TOLERANCE = 0.03
 WALK_SLIP_LIMIT_M = 0.005
 WALK_FRAME_HEIGHT_RANGE_LIMIT_M = 0.003
+#: A sprung finalist's softer ankle spring [N m/rad]: the scaled reference on
+#: a sprung ankle slips less the softer its spring (v7 at 75 kg, 5 steps:
+#: 10.7 / 6.0 / 2.9 mm at 80 / 20 / 5 N m/rad, the swing sole's least height
+#: at M's top 25.7 / 25.3 / 28.5 mm), so it walks beside the default spring.
+SOFT_ANKLE_STIFFNESS_NM_RAD = 5.0
 #: The ankle's stops the figures judge when the geometry has no sprung ankle
 #: (a rigid geometry measured as if sprung) [rad]: the sprung ankle's defaults.
 DEFAULT_ANKLE_STOPS_RAD = (Ankle().lower_stop_rad, Ankle().upper_stop_rad)
@@ -238,19 +251,24 @@ class SynthesisResult:
     walk_steps: int = 0
 
 
-def similar_reference(stride: Stride, ankle: str) -> Candidate:
+def similar_reference(stride: Stride, ankle: str,
+                      stiffness_Nm_rad: float | None = None) -> Candidate:
     """The reference geometry (:data:`SIMILAR_GEOMETRY_FILE`) scaled by the
     patient's height over the design patient's, on the asked ankle (its default
-    spring and stops, as every fitted row), judged like a row of the fit."""
+    spring and stops, as every fitted row, or a sprung ankle's spring of
+    ``stiffness_Nm_rad``), judged like a row of the fit."""
     g = scaled(load_geometry(SIMILAR_GEOMETRY_FILE), stride.scale)
     g.ankle = Ankle(kind=ankle)
+    name = f"the reference scaled by H / {DESIGN_PATIENT_HEIGHT_M:g} m"
+    if stiffness_Nm_rad is not None:
+        g.ankle.stiffness_Nm_rad = float(stiffness_Nm_rad)
+        name += f", ankle spring {stiffness_Nm_rad:g} N m/rad"
     g = validate_geometry(g)
     samples = crank_samples(FIGURE_SAMPLES)
     idx = stance_indices(solve_leg(g, samples).p_AoP_W["M"][:, 1])
     x = po.vector_from_geometry(g, float(samples[idx[0]]))
     f = design_figures(g, stride, ankle, [])  # not polished: no variable at a bound
-    return Candidate(f"the reference scaled by H / {DESIGN_PATIENT_HEIGHT_M:g} m", x, g, f,
-                     judged(f, stride))
+    return Candidate(name, x, g, f, judged(f, stride))
 
 
 def walk_verdict(summary: dict | None, stride: Stride, steps: int) -> list[dict]:
@@ -276,20 +294,25 @@ def walk_verdict(summary: dict | None, stride: Stride, steps: int) -> list[dict]
 
 def adopt_by_walking(result: SynthesisResult, steps: int, log=lambda s: None
                      ) -> SynthesisResult:
-    """Walk the finalists (the frame-fixed choice and :func:`similar_reference`)
+    """Walk the finalists (the frame-fixed choice and :func:`similar_reference`,
+    on a sprung ankle also with :data:`SOFT_ANKLE_STIFFNESS_NM_RAD`)
     ``steps`` revolutions each (:data:`WALK_PATIENT_MASS_KG` at the patient's
     height, the walk's defaults) and adopt the one that misses the fewest of
     :func:`walk_verdict`'s figures, then the fewest frame-fixed targets, then
-    the least stance-load pin force.  The walk ranks first because the
-    frame-fixed figures do not predict it: a fit that meets them can fight or
-    slap on the floor."""
+    the least stance-load pin force, then the least slip.  The walk ranks
+    first because the frame-fixed figures do not predict it: a fit that meets
+    them can fight or slap on the floor."""
     from exodrake.machine.anthropometry import PatientConfig
     from exodrake.synthesis.comparison import walk
 
     patient = PatientConfig(WALK_PATIENT_MASS_KG, result.stride.patient_height_m)
-    similar = similar_reference(result.stride, result.ankle)
-    finalists = [result.adopted, similar]
-    log(_progress("finalist " + similar.step, similar))
+    similar = [similar_reference(result.stride, result.ankle)]
+    if result.ankle == "sprung":
+        similar.append(similar_reference(result.stride, result.ankle,
+                                         SOFT_ANKLE_STIFFNESS_NM_RAD))
+    finalists = [result.adopted, *similar]
+    for c in similar:
+        log(_progress("finalist " + c.step, c))
     walks = {}
     for i, c in enumerate(finalists):
         log(f"walk {i + 1} of {len(finalists)}: {c.step}, {steps} revolutions")
@@ -302,11 +325,14 @@ def adopt_by_walking(result: SynthesisResult, steps: int, log=lambda s: None
                 for r in verdict)))
 
     def rank(c):
-        missed_walk = sum(not r["met"] for r in walks[c.step]["verdict"])
-        return (missed_walk, len(c.missed), c.figures["stance_load_peak_pin_force_N"])
+        verdict = walks[c.step]["verdict"]
+        missed_walk = sum(not r["met"] for r in verdict)
+        slip = next(r["value"] for r in verdict if r["figure"] == "slip_distance_m")
+        return (missed_walk, len(c.missed), c.figures["stance_load_peak_pin_force_N"],
+                math.inf if slip is None else slip)
 
     adopted = min(finalists, key=rank)
-    return dataclasses.replace(result, adopted=adopted, front=result.front + [similar],
+    return dataclasses.replace(result, adopted=adopted, front=result.front + similar,
                                walks=walks, walk_steps=steps,
                                adopted_by=f"the finalists' {steps}-revolution walks")
 

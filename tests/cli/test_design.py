@@ -95,10 +95,11 @@ def test_a_short_and_a_tall_patients_fits_miss_the_stance_and_what_walks_is_adop
     walked = pl.adopt_by_walking(result, 5)
     assert not all(r["met"] for r in walked.walks[result.adopted.step]["verdict"])
     assert walked.adopted.step.startswith("the reference scaled")
+    assert all(r["met"] for r in walked.walks[walked.adopted.step]["verdict"])
     summary = walked.walks[walked.adopted.step]["summary"]
     asked_m = 10 * result.stride.advance_per_half_rev_m
     assert summary["distance_m"] == pytest.approx(asked_m, rel=0.03)
-    assert max(summary["slip_distance_m"].values()) <= 0.010
+    assert max(summary["slip_distance_m"].values()) <= 0.005
     assert summary["max_loop_gap_m"] < 1e-5
 
 
