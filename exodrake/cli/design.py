@@ -41,6 +41,7 @@ def add_arguments(parser) -> None:
 
 def run_from_args(args) -> int:
     from exodrake.stages.design import run
+    from exodrake.synthesis.patient_leg import verdict_text
 
     summary = run(patient_height_m=args.patient_height, ankle=args.ankle, seed=args.seed,
                   walk_steps=args.walk_steps, out_dir=args.out)
@@ -50,12 +51,7 @@ def run_from_args(args) -> int:
           f"ankle: targets met {len(judged) - len(missed)} of {len(judged)}"
           + (f" (missed: {', '.join(missed)})" if missed else "")
           + f"; adopted: {summary['adopted_step']}, by {summary['adopted_by']}"
-          + "".join(f"; walked: {', '.join(_walk_text(r) for r in w['verdict'])}"
+          + "".join(f"; walked: {', '.join(verdict_text(r) for r in w['verdict'])}"
                     for step, w in summary["walks"].items() if step == summary["adopted_step"])
           + f"; wrote {Path(args.out).resolve()}")
     return 0
-
-
-def _walk_text(row: dict) -> str:
-    value = "n/a" if row["value"] is None else f"{row['value'] * 1e3:.1f} mm"
-    return f"{row['figure']} {value} ({'met' if row['met'] else 'missed'})"

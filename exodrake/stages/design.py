@@ -93,8 +93,8 @@ def run(*, patient_height_m: float, out_dir: str | Path, ankle: str = "sprung", 
                           "advance 150 mm x H / 1.75 m; swing height 50 mm for every patient",
         "adopted_step": adopted.step, "adopted_by": result.adopted_by,
         "missed": adopted.missed,
-        "walks": {step: {"failure": w["failure"], "verdict": w["verdict"],
-                         "walk_steps": walk_steps, "patient_mass_kg": pl.WALK_PATIENT_MASS_KG}
+        "walk_steps": walk_steps, "walk_patient_mass_kg": pl.WALK_PATIENT_MASS_KG,
+        "walks": {step: {"failure": w["failure"], "verdict": w["verdict"]}
                   for step, w in result.walks.items()},
         "targets": adopted.targets,
         "figures": {k: v for k, v in adopted.figures.items() if isinstance(v, (int, float, str))},

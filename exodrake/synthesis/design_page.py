@@ -11,7 +11,7 @@ from exodrake.machine.anthropometry import PatientConfig
 from exodrake.machine.geometry import REFERENCE_GEOMETRY_FILE, load_geometry
 from exodrake.machine.gait import targets_text
 from exodrake.synthesis.patient_leg import (FRONT_FIGURES, WALK_PATIENT_MASS_KG, SynthesisResult,
-                                            design_figures, judged)
+                                            design_figures, judged, verdict_value_text)
 
 
 def geometry_header(result: SynthesisResult) -> str:
@@ -23,7 +23,7 @@ def geometry_header(result: SynthesisResult) -> str:
                  if walked is None else
                  f"Adopted by {result.adopted_by} ({WALK_PATIENT_MASS_KG:g} kg): "
                  + ("it did not walk" if walked["failure"] else "; ".join(
-                     f"{r['figure']} {_walk_value(r)} ({r['target']}: "
+                     f"{r['figure']} {verdict_value_text(r)} ({r['target']}: "
                      f"{'met' if r['met'] else 'missed'})" for r in walked["verdict"])) + ".")
     return "\n".join([
         f"Leg geometry of exodrake fitted by `exodrake design --patient-height "
@@ -45,10 +45,6 @@ def geometry_header(result: SynthesisResult) -> str:
         "Targets missed: " + (", ".join(a.missed) or "none") + "."])
 
 
-def _walk_value(r: dict) -> str:
-    return "n/a" if r["value"] is None else f"{r['value'] * 1e3:.1f} mm"
-
-
 def _finalist_rows(result: SynthesisResult) -> list[str]:
     head = ["finalist", *(r["figure"] for r in next(iter(result.walks.values()))["verdict"]),
             "frame-fixed targets missed"]
@@ -58,7 +54,7 @@ def _finalist_rows(result: SynthesisResult) -> list[str]:
         if w is None:
             continue
         cells = [c.step + (" (adopted)" if c is result.adopted else "")]
-        cells += [f"{_walk_value(r)} ({r['target']}: {'met' if r['met'] else '**missed**'})"
+        cells += [f"{verdict_value_text(r)} ({r['target']}: {'met' if r['met'] else '**missed**'})"
                   for r in w["verdict"]]
         lines.append(_row(cells + [", ".join(c.missed) or "none"]))
     lines += [""] + [f"{step}: did not walk ({w['failure']})." for step, w in
@@ -130,7 +126,10 @@ def comparison_files(geometry_path: Path, result: SynthesisResult, folder: Path,
     if walk_steps > 0:
         design_walk = result.walks.get(result.adopted.step) or cmp.walk(
             geometry_path, walk_steps, patient)
-        walks = [cmp.walk(REFERENCE_GEOMETRY_FILE, walk_steps, patient), design_walk]
+        # The 1.75 m rigid design adopts the reference itself: its walk is the reference's.
+        same = result.adopted.geometry == load_geometry(REFERENCE_GEOMETRY_FILE)
+        walks = [design_walk if same else cmp.walk(REFERENCE_GEOMETRY_FILE, walk_steps, patient),
+                 design_walk]
     for name, fig in cmp.figures(ref, new, walks, "design", "reference").items():
         save_figure(fig, folder / name)
     ref_f = design_figures(load_geometry(REFERENCE_GEOMETRY_FILE), result.stride, result.ankle)

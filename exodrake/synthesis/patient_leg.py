@@ -292,6 +292,16 @@ def walk_verdict(summary: dict | None, stride: Stride, steps: int) -> list[dict]
     return out
 
 
+def verdict_value_text(row: dict) -> str:
+    """A :func:`walk_verdict` row's value in mm, or n/a (the walk diverged)."""
+    return "n/a" if row["value"] is None else f"{row['value'] * 1e3:.1f} mm"
+
+
+def verdict_text(row: dict) -> str:
+    """A :func:`walk_verdict` row as its figure, value and met / missed."""
+    return f"{row['figure']} {verdict_value_text(row)} ({'met' if row['met'] else 'missed'})"
+
+
 def adopt_by_walking(result: SynthesisResult, steps: int, log=lambda s: None
                      ) -> SynthesisResult:
     """Walk the finalists (the frame-fixed choice and :func:`similar_reference`,
@@ -320,9 +330,8 @@ def adopt_by_walking(result: SynthesisResult, steps: int, log=lambda s: None
         verdict = walk_verdict(w["summary"], result.stride, steps)
         walks[c.step] = {**w, "verdict": verdict}
         log(f"walk {i + 1} of {len(finalists)}: "
-            + (f"did not walk ({w['failure']})" if w["failure"] else ", ".join(
-                f"{r['figure']} {r['value']:.4g} ({'met' if r['met'] else 'missed'})"
-                for r in verdict)))
+            + (f"did not walk ({w['failure']})" if w["failure"]
+               else ", ".join(verdict_text(r) for r in verdict)))
 
     def rank(c):
         verdict = walks[c.step]["verdict"]
